@@ -1,0 +1,61 @@
+"""Rootfinder plugins and their options: the lookup table of indirect solvers."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import casadi as ca
+
+from .errors import InputError
+
+__all__ = ["ROOTFINDERS", "make_rootfinder"]
+
+
+def _newton(opts: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
+    base = {"abstol": 1e-10, "abstolStep": 1e-14, "max_iter": 60, "linear_solver": "csparse"}
+    base.update(opts)
+    return "newton", base
+
+
+def _fast_newton(opts: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
+    base = {"abstol": 1e-10, "abstolStep": 1e-14, "max_iter": 60, "linear_solver": "csparse"}
+    base.update(opts)
+    return "fast_newton", base
+
+
+def _kinsol(opts: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
+    base = {"abstol": 1e-10, "max_iter": 200, "print_level": 0}
+    base.update(opts)
+    return "kinsol", base
+
+
+def _ipopt(opts: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
+    ipopt = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-12}
+    ipopt.update(opts.get("nlpsol_options", {}))
+    base = {k: v for k, v in opts.items() if k != "nlpsol_options"}
+    return "nlpsol", {"nlpsol": "ipopt", "nlpsol_options": ipopt, **base}
+
+
+#: Indirect solvers by name: Newton with a sparse LU (default), Newton with a fixed
+#: sparse factorisation and no line search, KINSOL, and Ipopt as a rootfinder.
+ROOTFINDERS = {"newton": _newton, "fast_newton": _fast_newton, "kinsol": _kinsol, "ipopt": _ipopt}
+
+
+def make_rootfinder(name: str, residual: ca.Function, options: Mapping[str, Any] | None) -> ca.Function:
+    """Create ``casadi.rootfinder`` for `residual` with the plugin named `name`.
+
+    Raises
+    ------
+    InputError
+        For an unknown solver name or options CasADi rejects.
+    """
+    if name not in ROOTFINDERS:
+        raise InputError(f"`solver` must be one of {', '.join(ROOTFINDERS)}, got {name!r}")
+    plugin, opts = ROOTFINDERS[name](dict(options or {}))
+    opts["error_on_fail"] = False
+    try:
+        return ca.rootfinder("indirect", plugin, residual, opts)
+    except RuntimeError as exc:
+        first = str(exc).strip().splitlines()[-1] if str(exc).strip() else "rejected"
+        raise InputError(f"`solver_options` rejected by CasADi's {plugin}: {first}") from None

@@ -1,0 +1,12 @@
+"""Sub-commands of the ``ocpstab`` command line, one module each.
+
+Each module has ``register(subparsers)``, which adds its parser and sets
+``run`` as the parser's default: ``run(args) -> int``.
+"""
+
+from __future__ import annotations
+
+from . import models, reproduce, solve
+
+#: The registered command modules, in the order ``ocpstab --help`` lists them.
+COMMANDS = [solve, models, reproduce]

@@ -1,0 +1,26 @@
+"""``ocpstab models``: the built-in models with their parameters."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..models import MODELS, load_model
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("models", help="list the built-in models and their parameters")
+    p.add_argument("model", nargs="?", metavar="MODEL", help="show only this model (or path/to/file.py:NAME)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    names = [args.model] if args.model else sorted(MODELS)
+    for name in names:
+        problem = load_model(name)
+        print(f"{problem.name}: {problem.description}")
+        print(f"  states {', '.join(problem.state_names)}; controls {', '.join(problem.control_names)}")
+        width = max(len(q.name) for q in problem.parameters)
+        for q in problem.parameters:
+            print(f"  {q.name:<{width}}  default {q.default:<8g} {q.description}")
+        print()
+    return 0

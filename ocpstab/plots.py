@@ -1,0 +1,66 @@
+"""Figures.  Every function returns a matplotlib Figure; saving is the caller's."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from .result import Result
+
+__all__ = ["plot_solutions"]
+
+
+def plot_solutions(results: Sequence[Result], *, exact: bool = True, title: str | None = None):
+    """States, controls and costates of one or more results over time.
+
+    Parameters
+    ----------
+    results : sequence of Result
+        Solutions to lay over each other (e.g. indirect and direct).
+    exact : bool
+        Draw the model's closed form, where it has one, as dots.
+    title : str, optional
+    """
+    first = results[0]
+    nx, nu = first.x.shape[1], first.u.shape[1]
+    rows = nx + nu + nx
+    fig, axes = plt.subplots(rows, 1, figsize=(7, 1.9 * rows + 0.6), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    from .models import load_model
+
+    for r in results:
+        label = f"{r.method} {r.scheme.name}"
+        for i in range(nx):
+            axes[i].plot(r.t, r.x[:, i], ".-", ms=3, lw=1, label=label)
+        for j in range(nu):
+            axes[nx + j].step(r.t_u, r.u[:, j], where="mid", lw=1, label=label)
+        for i in range(nx):
+            axes[nx + nu + i].plot(r.t_lam, r.lam[:, i], ".-", ms=3, lw=1, label=label)
+    problem = None
+    try:
+        problem = load_model(first.model) if first.model else None
+    except Exception:  # a user's model is not re-loadable by name
+        problem = None
+    if exact and problem is not None and problem.exact is not None:
+        tt = np.linspace(first.t[0], first.t[-1], 600)
+        ex = problem.exact(tt, first.params)
+        for i in range(nx):
+            axes[i].plot(tt, ex["x"][:, i], "k:", lw=1.2, label="closed form")
+        for j in range(nu):
+            axes[nx + j].plot(tt, ex["u"][:, j], "k:", lw=1.2, label="closed form")
+        for i in range(nx):
+            axes[nx + nu + i].plot(tt, ex["lam"][:, i], "k:", lw=1.2, label="closed form")
+    names = [f"x[{i}]" for i in range(nx)] + [f"u[{j}]" for j in range(nu)] + [f"λ[{i}]" for i in range(nx)]
+    for ax, name in zip(axes, names):
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, loc="best")
+    axes[-1].set_xlabel("t")
+    fig.suptitle(title or f"{first.model}: α = {first.alpha:g}, Δt = {first.dt:g}")
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,401 @@
+"""The optimal control problem: symbols, parameters, dynamics, costs, initial state, horizon.
+
+A :class:`Problem` is what a user writes with CasADi symbols.  Every other part of
+ocpstab reads it and never changes it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .errors import InputError, ModelError
+
+__all__ = ["Parameter", "Problem", "quadratic_cost"]
+
+#: Signature of a closed-form solution: ``exact(t, values) -> {"x", "u", "lam"}``,
+#: each an array of shape ``(len(t), n)``.
+ExactSolution = Callable[[np.ndarray, Mapping[str, float]], Mapping[str, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A named model parameter with its default value.
+
+    Parameters
+    ----------
+    name : str
+        Name used by ``--set NAME=VALUE`` and in results.
+    default : float
+        Value used when the caller gives none.
+    description : str
+        What the parameter means, shown by ``ocpstab models``.
+    positive : bool
+        If true, values ≤ 0 are rejected.
+    """
+
+    name: str
+    default: float
+    description: str = ""
+    positive: bool = False
+
+    def check(self, value: object, model: str) -> float:
+        """Validate one value of this parameter and return it as a float."""
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            raise InputError(f"parameter `{self.name}` of model '{model}' must be a real number, got {value!r}")
+        v = float(value)
+        if not math.isfinite(v):
+            raise InputError(f"parameter `{self.name}` of model '{model}' must be finite, got {value!r}")
+        if self.positive and v <= 0.0:
+            raise InputError(f"parameter `{self.name}` of model '{model}' must be > 0, got {v:g}")
+        return v
+
+
+def quadratic_cost(x: ca.SX, u: ca.SX, R: Any, Q: Any, x_target: Any, alpha: ca.SX | float) -> ca.SX:
+    """The running cost of the paper's Eq. 2: ½ (x − x_t)ᵀ R (x − x_t) + α/2 uᵀ Q u.
+
+    Parameters
+    ----------
+    x, u : casadi.SX
+        State and control symbols (column vectors).
+    R, Q : array_like
+        Output and input weight matrices, shapes (nx, nx) and (nu, nu).
+    x_target : array_like or casadi.SX
+        Target state x_t, shape (nx,).
+    alpha : casadi.SX or float
+        Control weight α.
+    """
+    R = ca.DM(R) if not isinstance(R, (ca.SX, ca.MX)) else R
+    Q = ca.DM(Q) if not isinstance(Q, (ca.SX, ca.MX)) else Q
+    if R.shape != (x.numel(), x.numel()):
+        raise ModelError(f"`R` must have shape ({x.numel()}, {x.numel()}), got {R.shape}")
+    if Q.shape != (u.numel(), u.numel()):
+        raise ModelError(f"`Q` must have shape ({u.numel()}, {u.numel()}), got {Q.shape}")
+    e = x - ca.vec(ca.SX(x_target) if not isinstance(x_target, ca.SX) else x_target)
+    return 0.5 * ca.mtimes([e.T, R, e]) + 0.5 * alpha * ca.mtimes([u.T, Q, u])
+
+
+def _column_of_symbols(value: object, argument: str) -> ca.SX:
+    if not isinstance(value, ca.SX):
+        raise ModelError(f"`{argument}` must be a casadi.SX column of symbols, got {type(value).__name__}")
+    if value.numel() == 0:
+        raise ModelError(f"`{argument}` must have at least one element")
+    col = ca.vec(value)
+    if not col.is_valid_input():
+        raise ModelError(f"`{argument}` must consist of purely symbolic elements (casadi.SX.sym)")
+    return col
+
+
+def _expression(value: object, argument: str, shape: tuple[int, int]) -> ca.SX:
+    if isinstance(value, ca.MX):
+        raise ModelError(f"`{argument}` must be a casadi.SX expression, got casadi.MX")
+    try:
+        expr = value if isinstance(value, ca.SX) else ca.SX(np.asarray(value, dtype=float))
+    except (TypeError, ValueError, NotImplementedError):
+        raise ModelError(
+            f"`{argument}` must be a casadi.SX expression of shape {shape}, got {type(value).__name__}"
+        ) from None
+    if expr.shape == (shape[1], shape[0]) and shape[1] == 1:
+        expr = expr.T
+    if expr.shape != shape:
+        raise ModelError(f"`{argument}` must have shape {shape}, got {expr.shape}")
+    return expr
+
+
+def _check_free(expr: ca.SX, allowed: Sequence[ca.SX], argument: str, allowed_text: str) -> None:
+    try:
+        ca.Function("check", list(allowed), [expr])
+    except RuntimeError:
+        free = [str(s) for s in ca.symvar(expr)]
+        known = {str(s) for a in allowed for s in ca.symvar(a)}
+        unknown = sorted(set(free) - known)
+        raise ModelError(
+            f"`{argument}` depends on undeclared symbols {unknown}; it may use only {allowed_text}"
+        ) from None
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A continuous optimal control problem written with CasADi SX symbols.
+
+    Minimise ∫₀ᵀ L(x, u, p) dt + φ(x(T), p) subject to ẋ = f(x, u, p), x(0) = x0(p).
+    Build one with :meth:`Problem.define`; the fields are filled and checked there.
+
+    Attributes
+    ----------
+    name : str
+        Model name.
+    x, u, p : casadi.SX
+        Columns of the state, control and parameter symbols.
+    parameters : tuple of Parameter
+        Parameters in the order of `p`; always contains ``alpha`` and ``T``.
+    f, L, phi, x0 : casadi.SX
+        Dynamics (nx, 1), running cost (1, 1), terminal cost (1, 1) and initial state (nx, 1).
+    exact : callable, optional
+        A closed-form solution ``exact(t, values) -> {"x", "u", "lam"}``.
+    """
+
+    name: str
+    x: ca.SX
+    u: ca.SX
+    p: ca.SX
+    parameters: tuple[Parameter, ...]
+    f: ca.SX
+    L: ca.SX
+    phi: ca.SX
+    x0: ca.SX
+    state_names: tuple[str, ...]
+    control_names: tuple[str, ...]
+    description: str = ""
+    exact: ExactSolution | None = None
+    functions: Mapping[str, ca.Function] = field(default_factory=dict, repr=False)
+    linear_quadratic: bool = False
+
+    # ------------------------------------------------------------------ building
+    @classmethod
+    def define(
+        cls,
+        *,
+        name: str,
+        states: ca.SX,
+        controls: ca.SX,
+        parameters: Sequence[Parameter | tuple],
+        dynamics: Any,
+        running_cost: Any,
+        initial_state: Any,
+        horizon: float | None = None,
+        terminal_cost: Any = None,
+        description: str = "",
+        exact: ExactSolution | None = None,
+    ) -> Problem:
+        """Define and validate a problem.
+
+        Parameters
+        ----------
+        name : str
+            Model name used in messages and results.
+        states, controls : casadi.SX
+            Symbols of x (nx) and u (nu), e.g. ``casadi.SX.sym("x", 2)``.
+        parameters : sequence
+            Each a :class:`Parameter` whose name is that of a declared symbol, or a tuple
+            ``(symbol, default)`` / ``(symbol, default, description)`` /
+            ``(symbol, default, description, positive)``.  A parameter named ``alpha``
+            (the control weight swept by ocpstab) is required.
+        dynamics : casadi.SX
+            f(x, u, p), shape (nx, 1).
+        running_cost : casadi.SX
+            L(x, u, p), scalar.  :func:`quadratic_cost` gives the paper's Eq. 2.
+        initial_state : casadi.SX or array_like
+            x0(p), shape (nx, 1); may depend on parameters only.
+        horizon : float, optional
+            Final time T; adds a parameter ``T`` with this default.  Omit it when a
+            parameter named ``T`` is declared.
+        terminal_cost : casadi.SX, optional
+            φ(x_N, p), scalar; zero when omitted.
+        description : str
+            One line describing the model.
+        exact : callable, optional
+            Closed-form solution, see the class docstring.
+
+        Raises
+        ------
+        ModelError
+            If a shape, a name or a dependency is wrong; the message names the argument.
+        """
+        if not isinstance(name, str) or not name:
+            raise ModelError(f"`name` must be a non-empty string, got {name!r}")
+        x = _column_of_symbols(states, "states")
+        u = _column_of_symbols(controls, "controls")
+        nx, nu = x.numel(), u.numel()
+
+        symbols: list[ca.SX] = []
+        params: list[Parameter] = []
+        if isinstance(parameters, (str, bytes)) or not isinstance(parameters, Sequence):
+            raise ModelError("`parameters` must be a sequence of (symbol, default[, description]) tuples")
+        for i, entry in enumerate(parameters):
+            if isinstance(entry, tuple) and 2 <= len(entry) <= 4 and isinstance(entry[0], ca.SX):
+                sym = entry[0]
+                if not (sym.numel() == 1 and sym.is_valid_input()):
+                    raise ModelError(f"`parameters[{i}]`: the symbol must be one scalar casadi.SX.sym")
+                pname = sym.name()
+                rest = entry[1:]
+                try:
+                    default = float(rest[0])
+                except (TypeError, ValueError):
+                    raise ModelError(
+                        f"`parameters[{i}]` ({pname}): default must be a number, got {rest[0]!r}"
+                    ) from None
+                desc = str(rest[1]) if len(rest) > 1 else ""
+                positive = bool(rest[2]) if len(rest) > 2 else False
+                par = Parameter(pname, default, desc, positive)
+            else:
+                raise ModelError(
+                    f"`parameters[{i}]` must be a tuple (casadi.SX.sym symbol, default[, description"
+                    f"[, positive]]), got {entry!r}"
+                )
+            par.check(par.default, name)
+            symbols.append(sym)
+            params.append(par)
+
+        names = [q.name for q in params]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ModelError(f"`parameters`: duplicate names {dup}")
+        if "alpha" not in names:
+            raise ModelError("`parameters` must include a parameter named 'alpha' (the control weight ocpstab sweeps)")
+        if "T" in names:
+            if horizon is not None:
+                raise ModelError("give the horizon either as `horizon` or as a parameter named 'T', not both")
+        else:
+            if horizon is None:
+                raise ModelError("`horizon` (final time T > 0) is required when no parameter 'T' is declared")
+            symbols.append(ca.SX.sym("T"))
+            params.append(Parameter("T", float(horizon), "final time (horizon)", positive=True))
+        for par in params:
+            if par.name in ("alpha", "T") and not par.positive:
+                params[params.index(par)] = Parameter(par.name, par.default, par.description, True)
+        for par in params:
+            par.check(par.default, name)
+        p = ca.vertcat(*symbols)
+        state_names = tuple(str(s) for s in ca.vertsplit(x))
+        control_names = tuple(str(s) for s in ca.vertsplit(u))
+        clash = sorted(set(names) & (set(state_names) | set(control_names)))
+        if clash:
+            raise ModelError(f"`parameters`: names {clash} are also used by states or controls")
+        all_syms = [str(s) for s in ca.vertsplit(ca.vertcat(x, u, p))]
+        if len(set(all_syms)) != len(all_syms):
+            raise ModelError("states, controls and parameters must have distinct symbol names")
+
+        f = _expression(dynamics, "dynamics", (nx, 1))
+        L = _expression(running_cost, "running_cost", (1, 1))
+        phi = _expression(0.0 if terminal_cost is None else terminal_cost, "terminal_cost", (1, 1))
+        x0 = _expression(initial_state, "initial_state", (nx, 1))
+        text = "the states, controls and declared parameters"
+        _check_free(f, [x, u, p], "dynamics", text)
+        _check_free(L, [x, u, p], "running_cost", text)
+        _check_free(phi, [x, p], "terminal_cost", "the states and declared parameters")
+        _check_free(x0, [p], "initial_state", "the declared parameters")
+        if not (ca.depends_on(f, u) or ca.depends_on(L, u)):
+            raise ModelError("the controls enter neither `dynamics` nor `running_cost`")
+
+        xu = ca.vertcat(x, u)
+        linear_quadratic = bool(
+            not ca.depends_on(ca.jacobian(f, xu), xu)
+            and not ca.depends_on(ca.hessian(L, xu)[0], xu)
+            and not ca.depends_on(ca.hessian(phi, x)[0], x)
+        )
+        lam = ca.SX.sym("lam", nx)
+        H = L + ca.dot(lam, f)
+        functions = {
+            "f": ca.Function("f", [x, u, p], [f], ["x", "u", "p"], ["f"]),
+            "L": ca.Function("L", [x, u, p], [L], ["x", "u", "p"], ["L"]),
+            "phi": ca.Function("phi", [x, p], [phi], ["x", "p"], ["phi"]),
+            "x0": ca.Function("x0", [p], [x0], ["p"], ["x0"]),
+            "dphi": ca.Function("dphi", [x, p], [ca.gradient(phi, x)], ["x", "p"], ["dphi"]),
+            "ham": ca.Function(
+                "ham",
+                [x, u, lam, p],
+                [f, ca.gradient(H, x), ca.gradient(H, u), H],
+                ["x", "u", "lam", "p"],
+                ["f", "Hx", "Hu", "H"],
+            ),
+        }
+        return cls(
+            name=name,
+            x=x,
+            u=u,
+            p=p,
+            parameters=tuple(params),
+            f=f,
+            L=L,
+            phi=phi,
+            x0=x0,
+            state_names=state_names,
+            control_names=control_names,
+            description=description,
+            exact=exact,
+            functions=functions,
+            linear_quadratic=linear_quadratic,
+        )
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def nx(self) -> int:
+        """Number of states."""
+        return self.x.numel()
+
+    @property
+    def nu(self) -> int:
+        """Number of controls."""
+        return self.u.numel()
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of the parameters, in the order of `p`."""
+        return tuple(q.name for q in self.parameters)
+
+    @property
+    def defaults(self) -> dict[str, float]:
+        """Default value of every parameter."""
+        return {q.name: q.default for q in self.parameters}
+
+    @property
+    def is_linear_quadratic(self) -> bool:
+        """True when f is affine and L, φ are at most quadratic in (x, u)."""
+        return self.linear_quadratic
+
+    # ------------------------------------------------------------------ values
+    def values(self, overrides: Mapping[str, object] | None = None) -> dict[str, float]:
+        """Parameter values: the defaults updated by `overrides`, each validated.
+
+        Raises
+        ------
+        InputError
+            For an unknown name or an invalid value.
+        """
+        out = self.defaults
+        known = {q.name: q for q in self.parameters}
+        for key, value in (overrides or {}).items():
+            if key not in known:
+                raise InputError(
+                    f"unknown parameter `{key}` for model '{self.name}'; known: {', '.join(self.parameter_names)}"
+                )
+            out[key] = known[key].check(value, self.name)
+        return out
+
+    def parameter_vector(self, values: Mapping[str, float]) -> np.ndarray:
+        """The numeric vector p in the order of the symbols."""
+        return np.array([float(values[n]) for n in self.parameter_names])
+
+    def steps(self, values: Mapping[str, float], dt: float) -> int:
+        """Number of steps N = T / Δt.
+
+        Raises
+        ------
+        InputError
+            If Δt is not a positive finite number or does not divide T (to 1e-9 relative).
+        """
+        dt = check_dt(dt)
+        T = float(values["T"])
+        ratio = T / dt
+        N = int(round(ratio))
+        if N < 1 or abs(ratio - N) > 1e-9 * max(1.0, ratio):
+            raise InputError(
+                f"`dt` = {dt:g} must divide the horizon T = {T:g} into an integer number of steps (T/dt = {ratio:.12g})"
+            )
+        return N
+
+
+def check_dt(dt: object) -> float:
+    """Validate a time step Δt > 0 and return it as a float."""
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)):
+        raise InputError(f"`dt` must be a positive number, got {dt!r}")
+    value = float(dt)
+    if not math.isfinite(value) or value <= 0.0:
+        raise InputError(f"`dt` must be a positive finite number, got {dt!r}")
+    return value

@@ -1,0 +1,183 @@
+"""The one result type of every solve, direct or indirect, and its status table."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .errors import OcpstabError
+from .scheme import Scheme
+
+__all__ = ["Result", "SolveFailed", "Status"]
+
+
+class Status(enum.Enum):
+    """Outcome of a solve; each member carries its explanation."""
+
+    SUCCESS = "success"
+    SOLVER_FAILED = "solver_failed"
+    RESIDUAL = "residual_too_large"
+    NONFINITE = "nonfinite"
+    UNSTABLE = "dichotomy_lost"
+
+    @property
+    def explanation(self) -> str:
+        """A sentence a user can act on."""
+        return _EXPLANATIONS[self]
+
+
+_EXPLANATIONS = {
+    Status.SUCCESS: "The solver converged and the residual of the discrete equations was checked.",
+    Status.SOLVER_FAILED: "The solver did not converge. Try a continuation in alpha, an initial guess "
+    "(e.g. the direct solution: strategy='from_direct'), or another solver.",
+    Status.RESIDUAL: "The solver reported success but the residual of the discrete equations, "
+    "checked independently, is above tolerance.",
+    Status.NONFINITE: "The solution contains NaN or infinite values.",
+    Status.UNSTABLE: "The discrete Hamiltonian system has lost the continuous dichotomy of growing "
+    "and decaying modes: the discrete boundary-value problem is unstable and its solution is not "
+    "an approximation of the continuous one. Reduce dt.",
+}
+
+
+class SolveFailed(OcpstabError):
+    """Raised by :meth:`Result.raise_for_status` for an unsuccessful result."""
+
+
+@dataclass(frozen=True)
+class Result:
+    """The solution of one discretised OCP, from either method.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N+1,)
+        Node times.
+    x : ndarray, shape (N+1, nx)
+        States at the nodes.
+    u : ndarray, shape (N, nu)
+        Controls, one per step, living at the state τ-points `t_u`.
+    t_u : ndarray, shape (N,)
+        Times of the controls, t_n − τ Δt.
+    lam : ndarray
+        Costates: (N+1, nx) at the nodes for the indirect method; for the direct
+        method the multiplier estimates at `t_lam`, see :mod:`ocpstab.direct`.
+    t_lam : ndarray
+        Times of `lam`.
+    cost : float
+        Discrete cost Σ Δt L(x_{n−τ}, u_n) + φ(x_N).
+    success : bool
+        True only if the solver converged, the solution is finite, the independently
+        checked residual is small, and no stability check failed.
+    status : Status
+        Machine-readable outcome.
+    message : str
+        The solver's own message and our explanation.
+    iterations : int
+        Solver iterations (summed over a continuation).
+    residual : float
+        Max-norm of the discrete optimality equations at the returned point.
+    build_s, solve_s : float
+        Seconds spent building (0 when reused from the cache) and solving.
+    method : str
+        ``"indirect"`` or ``"direct"``.
+    scheme : Scheme
+        The τ-scheme.
+    params : dict
+        Every parameter value used (α and T among them).
+    dt : float
+        Time step.
+    model : str
+        Model name.
+    stats : dict
+        Solver statistics and strategy details.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    t_u: np.ndarray
+    lam: np.ndarray
+    t_lam: np.ndarray
+    cost: float
+    success: bool
+    status: Status
+    message: str
+    iterations: int
+    residual: float
+    build_s: float
+    solve_s: float
+    method: str
+    scheme: Scheme
+    params: dict[str, float]
+    dt: float
+    model: str = ""
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def N(self) -> int:
+        """Number of steps."""
+        return len(self.t) - 1
+
+    @property
+    def alpha(self) -> float:
+        """The control weight α."""
+        return self.params["alpha"]
+
+    def raise_for_status(self) -> Result:
+        """Return self if successful, else raise :class:`SolveFailed` with the message."""
+        if not self.success:
+            raise SolveFailed(f"{self.method} {self.scheme.name} solve failed ({self.status.value}): {self.message}")
+        return self
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dictionary with the keys of ``ocpstab solve --json``."""
+        return {
+            "model": self.model,
+            "method": self.method,
+            "tau": self.scheme.tau_x,
+            "tau_costate": self.scheme.tau_lam,
+            "scheme": self.scheme.name,
+            "alpha": self.alpha,
+            "dt": self.dt,
+            "N": self.N,
+            "params": dict(self.params),
+            "t": self.t,
+            "x": self.x,
+            "u": self.u,
+            "t_u": self.t_u,
+            "lam": self.lam,
+            "t_lam": self.t_lam,
+            "cost": self.cost,
+            "success": self.success,
+            "status": self.status.value,
+            "message": self.message,
+            "iterations": self.iterations,
+            "residual": self.residual,
+            "timing": {"build_s": self.build_s, "solve_s": self.solve_s},
+            "stats": self.stats,
+        }
+
+
+def jsonable(obj: Any) -> Any:
+    """Convert arrays, numpy scalars and non-finite floats (→ None) for strict JSON."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.bool_,)):
+        return bool(obj)
+    if isinstance(obj, enum.Enum):
+        return obj.value
+    if isinstance(obj, Scheme):
+        return {"tau": obj.tau_x, "tau_costate": obj.tau_lam, "name": obj.name}
+    return obj
