@@ -324,7 +324,7 @@ def solve_indirect(
     final = attempts[-1]
     # Newton is exact in one step on a linear-quadratic problem: continuation cannot help.
     if not _accepted(final, tol) and continuation is not None and not tr.problem.is_linear_quadratic:
-        path = _continuation_path(alpha, continuation) + [alpha]
+        path = [*_continuation_path(alpha, continuation), alpha]
         w = w0
         prev_alpha = None
         queue = list(path)

@@ -64,3 +64,58 @@ def plot_solutions(results: Sequence[Result], *, exact: bool = True, title: str 
     fig.suptitle(title or f"{first.model}: α = {first.alpha:g}, Δt = {first.dt:g}")
     fig.tight_layout()
     return fig
+
+
+_CLASS_STYLE = {
+    "smooth": ("tab:green", "o"),
+    "oscillatory": ("tab:orange", "s"),
+    "unstable": ("tab:red", "x"),
+    "failed": ("0.4", "+"),
+    "unknown": ("0.7", "."),
+}
+
+
+def plot_phase(records, curves=(), *, title: str | None = None):
+    """The (α, Δt) phase diagram (the paper's Fig. 3): observed classes under theoretical onset curves.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        Sweep records (see :data:`ocpstab.sweep.FIELDS`).
+    curves : sequence of dict
+        Theory curves ``{"method", "tau", "dt": [...], "alpha": [...]}``; None entries are gaps.
+    """
+    panels = sorted({(r["method"], float(r["tau"])) for r in records})
+    n = max(1, len(panels))
+    cols = min(2, n)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(5.6 * cols, 4.4 * rows), squeeze=False)
+    for ax, (method, tau) in zip(axes.ravel(), panels):
+        sel = [r for r in records if r["method"] == method and float(r["tau"]) == tau]
+        for cls, (color, marker) in _CLASS_STYLE.items():
+            pts = [(r["alpha"], r["dt"]) for r in sel if r["observed_class"] == cls]
+            if pts:
+                a, d = zip(*pts)
+                ax.scatter(a, d, s=14, c=color, marker=marker, label=f"observed {cls}", linewidths=1)
+        for c in curves:
+            if c["method"] == method and float(c["tau"]) == tau:
+                a = np.array([np.nan if v is None else v for v in c["alpha"]], dtype=float)
+                ax.plot(a, c["dt"], "k-", lw=1.5, label="theory: onset α(Δt)")
+        lost = [(r["alpha"], r["dt"]) for r in sel if not r["dichotomy_preserved"]]
+        if lost:
+            a, d = zip(*lost)
+            ax.scatter(a, d, s=40, facecolors="none", edgecolors="tab:red", lw=0.6, label="theory: dichotomy lost")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("α")
+        ax.set_ylabel("Δt")
+        name = {0.5: "MP", 0.0: "iE", 1.0: "eE"}.get(tau, f"τ={tau:g}")
+        ax.set_title(f"{method} {name}")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7, loc="lower right")
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig

@@ -138,6 +138,9 @@ class Problem:
         Dynamics (nx, 1), running cost (1, 1), terminal cost (1, 1) and initial state (nx, 1).
     exact : callable, optional
         A closed-form solution ``exact(t, values) -> {"x", "u", "lam"}``.
+    source : str
+        The spec it was loaded from (a built-in name or ``file.py:NAME``), so that
+        worker processes can rebuild it; empty for a problem made in code.
     """
 
     name: str
@@ -155,6 +158,7 @@ class Problem:
     exact: ExactSolution | None = None
     functions: Mapping[str, ca.Function] = field(default_factory=dict, repr=False)
     linear_quadratic: bool = False
+    source: str = ""
 
     # ------------------------------------------------------------------ building
     @classmethod
@@ -211,7 +215,7 @@ class Problem:
             raise ModelError(f"`name` must be a non-empty string, got {name!r}")
         x = _column_of_symbols(states, "states")
         u = _column_of_symbols(controls, "controls")
-        nx, nu = x.numel(), u.numel()
+        nx = x.numel()
 
         symbols: list[ca.SX] = []
         params: list[Parameter] = []
@@ -383,7 +387,7 @@ class Problem:
         dt = check_dt(dt)
         T = float(values["T"])
         ratio = T / dt
-        N = int(round(ratio))
+        N = round(ratio)
         if N < 1 or abs(ratio - N) > 1e-9 * max(1.0, ratio):
             raise InputError(
                 f"`dt` = {dt:g} must divide the horizon T = {T:g} into an integer number of steps (T/dt = {ratio:.12g})"

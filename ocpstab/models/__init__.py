@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import sys
 from collections.abc import Callable
@@ -49,6 +50,11 @@ def load_model(spec: str | Problem) -> Problem:
         raise ModelError(
             f"unknown model {spec!r}; built-in models: {', '.join(sorted(MODELS))}, or give path/to/file.py:NAME"
         )
+    source = spec
+    if spec not in MODELS:
+        path_text, _, name = spec.rpartition(":")
+        source = f"{Path(path_text).resolve()}:{name}"
+    problem = dataclasses.replace(problem, source=source)
     _LOADED[spec] = problem
     return problem
 
