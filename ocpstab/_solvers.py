@@ -42,7 +42,9 @@ def _ipopt(opts: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
 ROOTFINDERS = {"newton": _newton, "fast_newton": _fast_newton, "kinsol": _kinsol, "ipopt": _ipopt}
 
 
-def make_rootfinder(name: str, residual: ca.Function, options: Mapping[str, Any] | None) -> ca.Function:
+def make_rootfinder(
+    name: str, residual: ca.Function, options: Mapping[str, Any] | None, jacobian: ca.Function | None = None
+) -> ca.Function:
     """Create ``casadi.rootfinder`` for `residual` with the plugin named `name`.
 
     Raises
@@ -54,6 +56,8 @@ def make_rootfinder(name: str, residual: ca.Function, options: Mapping[str, Any]
         raise InputError(f"`solver` must be one of {', '.join(ROOTFINDERS)}, got {name!r}")
     plugin, opts = ROOTFINDERS[name](dict(options or {}))
     opts["error_on_fail"] = False
+    if jacobian is not None and name != "ipopt":
+        opts.setdefault("jacobian_function", jacobian)
     try:
         return ca.rootfinder("indirect", plugin, residual, opts)
     except RuntimeError as exc:

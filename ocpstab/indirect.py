@@ -71,6 +71,81 @@ def _step_cost(problem: Problem) -> ca.Function:
     return ca.Function("step_cost", [xp, xn, u, dt, tx, p], [dt * L])
 
 
+def _nested_map(fun: ca.Function, N: int, reduce_in: list[int]) -> ca.Function:
+    """``fun`` mapped over N, as two nested serial maps (cheaper to build than one flat map)."""
+    a = max(1, int(math.sqrt(N)))
+    while N % a:
+        a -= 1
+    if a == 1 or a == N:
+        return fun.map("steps", "serial", N, reduce_in, [])
+    return fun.map("inner", "serial", a, reduce_in, []).map("steps", "serial", N // a, reduce_in, [])
+
+
+def _residual_and_jacobian(problem: Problem, N: int) -> tuple[ca.Function, ca.Function]:
+    """The residual G(w, P) and its Jacobian assembled blockwise from a mapped per-step Jacobian.
+
+    Notes
+    -----
+    Letting CasADi differentiate the mapped residual costs ~50 µs/step to build; the
+    per-step Jacobian is instead taken with respect to the contiguous unknowns
+    [z_{n-1}, u_n, z_n] of step n, mapped over the steps, and its nonzeros are placed
+    into the global sparsity pattern computed once with numpy.  The Jacobian is the
+    same to the last bit (tests compare it with CasADi's own).
+    """
+    nx, nu = problem.nx, problem.nu
+    nz, nc = 2 * nx, nu + 2 * nx
+    n = nz + N * nc
+    npar = problem.p.numel()
+    step = step_residual(problem)
+    zp, zn, u = ca.SX.sym("zp", nz), ca.SX.sym("zn", nz), ca.SX.sym("u", nu)
+    dt, tx, tl, p = ca.SX.sym("dt"), ca.SX.sym("tau"), ca.SX.sym("tau_lam"), ca.SX.sym("p", npar)
+    r = step(zp, zn, u, dt, tx, tl, p)
+    Jb = ca.jacobian(r, ca.vertcat(zp, u, zn))
+    spb = Jb.sparsity()
+    step_jac = ca.Function(
+        "step_jac", [zp, zn, u, dt, tx, tl, p], [ca.sparsity_cast(Jb, ca.Sparsity.dense(spb.nnz(), 1)), r]
+    )
+    # terminal condition lambda_N - dphi(x_N) and its Jacobian with respect to [x_N, lambda_N]
+    xN, lN = ca.SX.sym("xN", nx), ca.SX.sym("lN", nx)
+    term = lN - problem.functions["dphi"](xN, p)
+    Jt = ca.jacobian(term, ca.vertcat(xN, lN))
+    spt = Jt.sparsity()
+    term_fun = ca.Function("terminal", [xN, lN, p], [ca.sparsity_cast(Jt, ca.Sparsity.dense(spt.nnz(), 1)), term])
+
+    w = ca.MX.sym("w", n)
+    P = ca.MX.sym("P", 3 + npar)
+    M = ca.reshape(ca.vertcat(ca.MX.zeros(nu), w), nc, N + 1)  # column k = [u_k; z_k], u_0 unused
+    Jv, R = _nested_map(step_jac, N, [3, 4, 5, 6])(M[nu:, :N], M[nu:, 1:], M[:nu, 1:], P[0], P[1], P[2], P[3:])
+    Jtv, gt = term_fun(w[n - nz : n - nx], w[n - nx :], P[3:])
+    g = ca.vertcat(w[:nx] - problem.functions["x0"](P[3:]), ca.vec(R), gt)
+
+    rb, cb = (np.asarray(v) for v in spb.get_triplet())
+    rt, ct = (np.asarray(v) for v in spt.get_triplet())
+    k = np.arange(N)[:, None]
+    rows = np.concatenate([np.arange(nx), (nx + k * nc + rb).ravel(), n - nx + rt])
+    cols = np.concatenate([np.arange(nx), (k * nc + cb).ravel(), n - nz + ct])
+    order = np.lexsort((rows, cols))
+    colind = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=n))])
+    sparsity = ca.Sparsity(n, n, colind.tolist(), rows[order].tolist())  # lists: numpy arrays are 20x slower here
+    values = ca.vertcat(ca.MX.ones(nx), ca.vec(Jv), Jtv)
+    J = ca.sparsity_cast(values[order.tolist()], sparsity)
+    G = ca.Function("G", [w, P], [g], ["w", "P"], ["g"])
+    jac = ca.Function("jac_g_w", [w, P], [J, g], ["w", "P"], ["J", "g"])
+    return G, jac
+
+
+def _cost_function(problem: Problem, N: int) -> ca.Function:
+    nx, nu = problem.nx, problem.nu
+    nz, nc = 2 * nx, nu + 2 * nx
+    w = ca.MX.sym("w", nz + N * nc)
+    P = ca.MX.sym("P", 3 + problem.p.numel())
+    M = ca.reshape(ca.vertcat(ca.MX.zeros(nu), w), nc, N + 1)
+    X = M[nu : nu + nx, :]
+    costs = _nested_map(_step_cost(problem), N, [3, 4, 5])(X[:, :N], X[:, 1:], M[:nu, 1:], P[0], P[1], P[3:])
+    J = ca.sum2(costs) + problem.functions["phi"](X[:, N], P[3:])
+    return ca.Function("cost", [w, P], [J])
+
+
 @dataclass(frozen=True, eq=False)
 class IndirectTranscription:
     """The discrete Euler–Lagrange system of one problem at one N, ready to solve.
@@ -162,27 +237,9 @@ def transcribe_indirect(
     if hit is not None and hit.problem is problem:
         return hit
     start = time.perf_counter()
-    nx, nu = problem.nx, problem.nu
-    nz, nc = 2 * nx, nu + 2 * nx
-    w = ca.MX.sym("w", nz + N * nc)
-    P = ca.MX.sym("P", 3 + problem.p.numel())
-    dt, tx, tl, p = P[0], P[1], P[2], P[3:]
-    z0 = w[:nz]
-    blocks = ca.reshape(w[nz:], nc, N)
-    U, Z = blocks[:nu, :], blocks[nu:, :]
-    Zprev = ca.horzcat(z0, Z[:, : N - 1]) if N > 1 else z0
-    R = step_residual(problem).map(N)(Zprev, Z, U, dt, tx, tl, p)
-    xN = Z[:nx, N - 1]
-    g = ca.vertcat(
-        z0[:nx] - problem.functions["x0"](p),
-        ca.vec(R),
-        Z[nx:, N - 1] - problem.functions["dphi"](xN, p),
-    )
-    G = ca.Function("G", [w, P], [g], ["w", "P"], ["g"])
-    rf = make_rootfinder(solver, G, solver_options)
-    Xprev = ca.horzcat(z0[:nx], Z[:nx, : N - 1]) if N > 1 else z0[:nx]
-    J = ca.sum2(_step_cost(problem).map(N)(Xprev, Z[:nx, :], U, dt, tx, p)) + problem.functions["phi"](xN, p)
-    cost = ca.Function("cost", [w, P], [J])
+    G, jac = _residual_and_jacobian(problem, N)
+    rf = make_rootfinder(solver, G, solver_options, jacobian=jac)
+    cost = _cost_function(problem, N)
     tr = IndirectTranscription(problem, N, G, rf, cost, solver, time.perf_counter() - start)
     with _CACHE_LOCK:
         if len(_CACHE) > 64:
