@@ -384,7 +384,7 @@ def _result(
         "unknowns": tr.size,
         "build_cached": build_s == 0.0,
     }
-    return Result(
+    result = Result(
         t=t,
         x=x,
         u=u,
@@ -406,3 +406,6 @@ def _result(
         model=tr.problem.name,
         stats=stats,
     )
+    from .stability import flag_unstable  # imported here: stability imports this module
+
+    return flag_unstable(tr.problem, result)

@@ -5,6 +5,7 @@ m v̇ = −b v + u − m a, v(0) = v_o; minimise ∫₀ᵀ ½ (v − v_t)² + α
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import casadi as ca
@@ -12,7 +13,18 @@ import numpy as np
 
 from ..problem import Problem
 
-__all__ = ["alpha_threshold", "gamma", "jellyfish", "jellyfish_exact"]
+__all__ = [
+    "alpha_threshold",
+    "dichotomy_lost",
+    "direct_alpha_threshold",
+    "direct_eigenvalues",
+    "eq15_eigenvalues",
+    "eq22_eigenvalues",
+    "gamma",
+    "indirect_eigenvalues",
+    "jellyfish",
+    "jellyfish_exact",
+]
 
 
 def gamma(alpha: float, m: float = 1.0, b: float = 1.0) -> float:
@@ -106,3 +118,94 @@ def alpha_threshold(tau: float, dt: float, m: float = 1.0, b: float = 1.0) -> fl
     c = max(tau, 1.0 - tau)
     den = m * m - (c * b * dt) ** 2
     return None if den <= 0 else (c * dt) ** 2 / den
+
+
+# ---------------------------------------------------------------------- closed-form stability
+def eq15_eigenvalues(dt: float, alpha: float, m: float = 1.0, b: float = 1.0) -> tuple[float, float]:
+    """Eigenvalues of the paper's A (indirect MP), Eq. 15: (2 + γΔt)/(2 − γΔt), (2 − γΔt)/(2 + γΔt)."""
+    x = gamma(alpha, m, b) * dt
+    return (2 + x) / (2 - x), (2 - x) / (2 + x)
+
+
+def eq22_eigenvalues(dt: float, alpha: float, m: float = 1.0, b: float = 1.0) -> tuple[float, float]:
+    """Eigenvalues of the paper's B (indirect iE), Eq. 22: 1/(1 − γΔt), 1/(1 + γΔt)."""
+    x = gamma(alpha, m, b) * dt
+    return 1 / (1 - x), 1 / (1 + x)
+
+
+def indirect_eigenvalues(tau: float, dt: float, alpha: float, m: float = 1.0, b: float = 1.0) -> tuple[float, float]:
+    """Eigenvalues of the indirect τ-scheme's transfer matrix on the jellyfish.
+
+    Returns
+    -------
+    (float, float)
+        (1 + τγΔt)/(1 − (1 − τ)γΔt), the image of the growing mode e^{γt}, and
+        (1 − τγΔt)/(1 + (1 − τ)γΔt), the image of e^{−γt}.
+
+    Notes
+    -----
+    The scheme is (z_n − z_{n−1})/Δt = K z_{n−τ} + k with the Hamiltonian matrix K of
+    eigenvalues ±γ, so M = (I − (1 − τ)ΔtK)⁻¹(I + τΔtK).  τ = ½ gives Eq. 15 and τ = 0
+    Eq. 22.  The first eigenvalue is negative for (1 − τ)γΔt > 1, the second for
+    τγΔt > 1, hence :func:`alpha_threshold`.  The dichotomy (one eigenvalue outside
+    the unit circle) is lost exactly when |1 − 2τ| γΔt > 2: see :func:`dichotomy_lost`.
+    """
+    x = gamma(alpha, m, b) * dt
+    return (1 + tau * x) / (1 - (1 - tau) * x), (1 - tau * x) / (1 + (1 - tau) * x)
+
+
+def dichotomy_lost(tau: float, dt: float, alpha: float, m: float = 1.0, b: float = 1.0) -> bool:
+    """True when the indirect τ-scheme loses the dichotomy on the jellyfish: |1 − 2τ| γΔt > 2.
+
+    Notes
+    -----
+    For τ < ½ the growing mode's eigenvalue −(1 + τx)/((1 − τ)x − 1), x = γΔt > 1/(1−τ),
+    enters the unit disc when (1 − 2τ)x > 2; for τ > ½ the decaying one leaves it when
+    (2τ − 1)x > 2.  Implicit Euler: γΔt > 2; the mid-point rule never (Cayley map).
+    """
+    return abs(1 - 2 * tau) * gamma(alpha, m, b) * dt > 2
+
+
+def direct_eigenvalues(tau: float, dt: float, alpha: float, m: float = 1.0, b: float = 1.0) -> tuple[float, float]:
+    """Eigenvalues of the direct τ-transcription, i.e. the indirect partitioned scheme (τ, 1 − τ).
+
+    Returns
+    -------
+    (float, float)
+        A reciprocal pair (μ, 1/μ), |μ| ≥ 1 first: the pairing is symplectic.
+
+    Notes
+    -----
+    With h = Δt, β = b/m, s = 1/(α m²), a = 1 − βτh, c = 1 + β(1 − τ)h and
+    D = ac − s h² τ(1 − τ), the characteristic polynomial is palindromic,
+    μ + 1/μ = S := (a² + c² + s h² (τ² + (1 − τ)²)) / D.  Because
+    S D − 2D = (a − c)² + s h² ≥ 0 and S D + 2D = (a + c)² + s h² (1 − 2τ)² ≥ 0,
+    S ≥ 2 when D > 0 and S ≤ −2 when D < 0: the eigenvalues are always real, never on
+    the unit circle (the dichotomy is always preserved), and negative iff D < 0.
+    τ = ½ gives Eq. 15 (direct MP = indirect MP); τ = 0 gives
+    S = (1 + c² + s h²)/c > 2: direct iE never oscillates.
+    """
+    h, beta, s = dt, b / m, 1.0 / (alpha * m * m)
+    a, c = 1 - beta * tau * h, 1 + beta * (1 - tau) * h
+    D = a * c - s * h * h * tau * (1 - tau)
+    S = (a * a + c * c + s * h * h * (tau * tau + (1 - tau) ** 2)) / D
+    mu = 0.5 * (S + math.copysign(math.sqrt(max(S * S - 4.0, 0.0)), S))
+    return mu, 1.0 / mu
+
+
+def direct_alpha_threshold(tau: float, dt: float, m: float = 1.0, b: float = 1.0) -> float | None:
+    """Oscillation threshold of the direct τ-transcription on the jellyfish.
+
+    α_th,direct(τ) = τ(1 − τ)Δt² / ((m − bτΔt)(m + b(1 − τ)Δt)): below it the
+    eigenvalues of :func:`direct_eigenvalues` are negative (D < 0).
+
+    Returns
+    -------
+    float or None
+        None when there is no threshold: τ ∈ {0, 1} (then D does not depend on α:
+        never oscillatory for iE; eE oscillates for every α iff bΔt > m) or
+        m ≤ bτΔt (every α oscillates).  τ = ½ gives the paper's α_th,MP.
+    """
+    num = tau * (1 - tau) * dt * dt
+    den = (m - b * tau * dt) * (m + b * (1 - tau) * dt)
+    return None if num <= 0 or den <= 0 else num / den

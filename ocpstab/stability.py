@@ -1,0 +1,910 @@
+"""Linear stability of the discrete Hamiltonian system: transfer matrices, eigenvalues, dichotomy.
+
+One step of a τ-scheme, r(z_{n−1}, z_n, u_n) = 0 (:func:`ocpstab.indirect.step_residual`,
+2nx + nu equations, z = (x, λ)), is linearised with CasADi Jacobians and the control is
+eliminated numerically:
+
+    [∂r/∂z_n  ∂r/∂u] [dz_n; du_n] = −∂r/∂z_{n−1} dz_{n−1}   ⇒   z_n = M z_{n−1} + m.
+
+For a linear-quadratic problem the Jacobians are constant, so M and m are those of the
+whole discrete system at one parameter point (the paper's A of Eq. 14 for τ = ½ and B of
+Eq. 21 for τ = 0).  For a nonlinear problem the linearisation is taken around a computed
+solution, one (M_n, m_n) per step, from one mapped Jacobian Function evaluated over the
+N steps.  The direct transcription with state τ is analysed through its indirect
+partitioned pairing Scheme(τ, 1 − τ): its optimality conditions are exactly that scheme's
+(see :mod:`ocpstab.scheme`), so the matrices are the same.
+
+Two notions of stability are reported:
+
+* ``spectral_radius_le_1``: ρ(M) ≤ 1, the paper's (initial-value) notion.  It can never
+  hold for a Hamiltonian system with a growing mode, so it is reported but not used.
+* ``dichotomy_preserved``: the number of discrete eigenvalues with |μ| > 1 equals the
+  number of eigenvalues of the continuous Hamiltonian matrix with Re > 0.  For a
+  two-point boundary-value problem this split of growing and decaying modes is what
+  stability means (Ascher, Mattheij & Russell 1995; England & Mattheij 1988): a
+  discretisation that turns a growing mode into a decaying one must fit the terminal
+  condition with that mode, whose amplitude then grows like |μ|^{−N}.  **The toolkit
+  warns on the dichotomy**: :func:`ocpstab.solve_indirect` returns
+  ``Status.UNSTABLE`` (success false) when it is lost, see :func:`dichotomy_warning`.
+
+A discrete mode is **oscillatory** when its eigenvalue lies on or near the negative real
+axis while its continuous counterpart e^{μΔt} is real and positive: the discrete mode
+alternates from step to step where the continuous one does not.
+"""
+
+from __future__ import annotations
+
+import cmath
+import dataclasses
+import math
+import threading
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .errors import InputError
+from .problem import Problem, check_dt
+from .result import Result, Status
+from .scheme import Scheme, as_scheme
+
+__all__ = [
+    "StabilityReport",
+    "StepwiseStability",
+    "TheoreticalOnset",
+    "TransferMatrix",
+    "analyse",
+    "analyse_result",
+    "classify",
+    "dichotomy_warning",
+    "flag_unstable",
+    "hamiltonian_matrix",
+    "linearised_transfer_matrices",
+    "scheme_for",
+    "theoretical_onset",
+    "transfer_matrix",
+]
+
+#: Default tolerance on log|μ| and on Re(μ_c)·Δt when counting growing modes.
+GROWTH_TOL = 1e-8
+#: Default half-angle (radians) of the cones around the negative (discrete) and the
+#: positive (continuous, e^{μΔt}) real axis used by the oscillation classification.
+ANGLE_TOL = math.pi / 4
+
+
+def scheme_for(method: str, scheme: Scheme | float | str) -> Scheme:
+    """The indirect scheme whose discrete equations a method solves.
+
+    Parameters
+    ----------
+    method : {"indirect", "direct"}
+    scheme : Scheme, float or str
+        The user's τ-scheme.
+
+    Returns
+    -------
+    Scheme
+        `scheme` itself for ``indirect``; its partitioned pairing Scheme(τ, 1 − τ) for
+        ``direct`` (the direct optimality conditions are that indirect scheme's).
+    """
+    scheme = as_scheme(scheme)
+    if method == "indirect":
+        return scheme
+    if method == "direct":
+        return scheme.direct_pairing()
+    raise InputError(f"`method` must be 'indirect' or 'direct', got {method!r}")
+
+
+# ---------------------------------------------------------------------- CasADi builds
+_CACHE: dict[tuple, tuple[Problem, Any]] = {}
+_LOCK = threading.Lock()
+
+
+def _cached(problem: Problem, key: tuple, build):
+    full = (id(problem), *key)
+    with _LOCK:
+        hit = _CACHE.get(full)
+    if hit is not None and hit[0] is problem:
+        return hit[1]
+    value = build()
+    with _LOCK:
+        if len(_CACHE) > 128:
+            _CACHE.clear()
+        _CACHE[full] = (problem, value)
+    return value
+
+
+def _step_jacobian(problem: Problem) -> ca.Function:
+    """(z_prev, z_next, u, dt, tau, tau_lam, p) -> (∂r/∂z_prev, [∂r/∂z_next ∂r/∂u], r)."""
+
+    def build() -> ca.Function:
+        from .indirect import step_residual
+
+        F = step_residual(problem)
+        zp, zn, u, dt, tx, tl, p = F.sx_in()
+        r = F(zp, zn, u, dt, tx, tl, p)
+        return ca.Function(
+            "step_jacobian",
+            [zp, zn, u, dt, tx, tl, p],
+            [ca.densify(ca.jacobian(r, zp)), ca.densify(ca.jacobian(r, ca.vertcat(zn, u))), r],
+            ["z_prev", "z_next", "u", "dt", "tau", "tau_lam", "p"],
+            ["A", "B", "r"],
+        )
+
+    return _cached(problem, ("step_jacobian",), build)
+
+
+def _ham_jacobian(problem: Problem) -> ca.Function:
+    """(x, u, lam, p) -> blocks of the linearised continuous Euler–Lagrange equations."""
+
+    def build() -> ca.Function:
+        x, u, p = problem.x, problem.u, problem.p
+        lam = ca.SX.sym("lam", problem.nx)
+        f, hx, hu, _ = problem.functions["ham"](x, u, lam, p)
+        blocks = [ca.densify(ca.jacobian(e, v)) for e in (f, hx, hu) for v in (x, u, lam)]
+        names = [f"{e}_{v}" for e in ("f", "Hx", "Hu") for v in ("x", "u", "lam")]
+        return ca.Function("ham_jacobian", [x, u, lam, p], blocks, ["x", "u", "lam", "p"], names)
+
+    return _cached(problem, ("ham_jacobian",), build)
+
+
+def _mapped(problem: Problem, which: str, N: int) -> ca.Function:
+    base = _step_jacobian if which == "step" else _ham_jacobian
+    return _cached(problem, (which, N), lambda: base(problem).map(N))
+
+
+# ---------------------------------------------------------------------- matrices
+@dataclass(frozen=True)
+class TransferMatrix:
+    """The affine one-step map z_n = M z_{n−1} + m of the discrete Hamiltonian system.
+
+    Attributes
+    ----------
+    M : ndarray, shape (2nx, 2nx)
+        Transfer matrix (NaN when the step's implicit part is singular).
+    m : ndarray, shape (2nx,)
+        Affine part.
+    singular : bool
+        True when [∂r/∂z_n ∂r/∂u] is singular (an eigenvalue at infinity).
+    """
+
+    M: np.ndarray
+    m: np.ndarray
+    singular: bool
+
+
+def _eliminate(A: np.ndarray, B: np.ndarray, r: np.ndarray, nz: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Batched: M = −(B⁻¹ A)[:nz], c = −(B⁻¹ r)[:nz]; rows of singular B become NaN."""
+    K = A.shape[0]
+    rhs = np.concatenate([A, r[:, :, None]], axis=2)
+    singular = np.zeros(K, dtype=bool)
+    try:
+        X = np.linalg.solve(B, -rhs)
+    except np.linalg.LinAlgError:
+        X = np.empty_like(rhs)
+        for k in range(K):
+            try:
+                X[k] = np.linalg.solve(B[k], -rhs[k])
+            except np.linalg.LinAlgError:
+                X[k], singular[k] = np.nan, True
+    bad = ~np.all(np.isfinite(X), axis=(1, 2))
+    singular |= bad
+    X[singular] = np.nan
+    return X[:, :nz, :nz], X[:, :nz, nz], singular
+
+
+def transfer_matrix(
+    problem: Problem, dt: float, scheme: Scheme | float | str, params: Mapping[str, object] | None = None
+) -> TransferMatrix:
+    """The transfer matrix of a linear-quadratic problem at one parameter point.
+
+    Parameters
+    ----------
+    problem : Problem
+        Must be linear-quadratic (constant Jacobians); for a nonlinear problem use
+        :func:`linearised_transfer_matrices` on a computed solution.
+    dt : float
+        Time step Δt (need not divide T: the one-step map does not depend on N).
+    scheme : Scheme, float or str
+        The indirect scheme; pass ``scheme.direct_pairing()`` (or use
+        :func:`scheme_for`) for the direct transcription.
+    params : mapping, optional
+        Parameter overrides.
+
+    Returns
+    -------
+    TransferMatrix
+
+    Notes
+    -----
+    For the jellyfish this is the paper's A (Eq. 14, τ = ½) and B (Eq. 21, τ = 0).
+    """
+    if not problem.is_linear_quadratic:
+        raise InputError(
+            f"model '{problem.name}' is not linear-quadratic: its transfer matrix depends on the solution; "
+            "use linearised_transfer_matrices(problem, result)"
+        )
+    scheme = as_scheme(scheme)
+    dt = check_dt(dt)
+    p = problem.parameter_vector(problem.values(params))
+    nx, nu = problem.nx, problem.nu
+    A, B, r = _step_jacobian(problem)(
+        np.zeros(2 * nx), np.zeros(2 * nx), np.zeros(nu), dt, scheme.tau_x, scheme.tau_lam, p
+    )
+    M, m, sing = _eliminate(np.array(A)[None], np.array(B)[None], np.array(r).reshape(1, -1), 2 * nx)
+    return TransferMatrix(M[0], m[0], bool(sing[0]))
+
+
+def linearised_transfer_matrices(problem: Problem, result: Result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-step transfer matrices of the linearisation around a computed solution.
+
+    Parameters
+    ----------
+    problem : Problem
+    result : Result
+        An indirect solution (nodal costates, shape (N+1, nx)); its scheme, Δt and
+        parameters are used.
+
+    Returns
+    -------
+    M : ndarray, shape (N, 2nx, 2nx)
+        dz_n = M_n dz_{n−1}, the Jacobians taken at (z_{n−1}, z_n, u_n).
+    m : ndarray, shape (N, 2nx)
+        m_n = z_n − M_n z_{n−1}, so that z_n ≈ M_n z_{n−1} + m_n near the solution.
+    singular : ndarray of bool, shape (N,)
+    """
+    x, lam, u = _trajectory(problem, result)
+    N, nx = u.shape[0], problem.nx
+    z = np.hstack([x, lam])
+    p = problem.parameter_vector(result.params)
+    A, B, _ = _mapped(problem, "step", N)(
+        z[:-1].T, z[1:].T, u.T, result.dt, result.scheme.tau_x, result.scheme.tau_lam, p
+    )
+    A = _unmap(A, N)
+    B = _unmap(B, N)
+    M, _, sing = _eliminate(A, B, np.zeros((N, 2 * nx + problem.nu)), 2 * nx)
+    m = z[1:] - np.einsum("nij,nj->ni", M, z[:-1])
+    return M, m, sing
+
+
+def _unmap(out: ca.DM, N: int) -> np.ndarray:
+    """A mapped output (rows, N·cols) as an array (N, rows, cols)."""
+    a = np.array(out)
+    rows, cols = a.shape[0], a.shape[1] // N
+    return a.reshape(rows, N, cols).transpose(1, 0, 2)
+
+
+def _trajectory(problem: Problem, result: Result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    x, lam, u = np.asarray(result.x), np.asarray(result.lam), np.asarray(result.u)
+    N, nx = u.shape[0], problem.nx
+    if x.shape != (N + 1, nx) or lam.shape != (N + 1, nx) or u.shape != (N, problem.nu):
+        raise InputError(
+            f"`result` must hold nodal x ({N + 1}, {nx}), lam ({N + 1}, {nx}) and u ({N}, {problem.nu}) "
+            f"of model '{problem.name}', got x {x.shape}, lam {lam.shape}, u {u.shape}"
+        )
+    return x, lam, u
+
+
+def _continuous_from_blocks(blocks: list[np.ndarray]) -> np.ndarray:
+    """Batched K = [[f_x, 0], [−Hx_x, −Hx_λ]] − [[f_u], [−Hx_u]] Hu_u⁻¹ [Hu_x, Hu_λ]."""
+    fx, fu, _, hxx, hxu, hxl, hux, huu, hul = blocks
+    K0 = np.concatenate([np.concatenate([fx, np.zeros_like(fx)], axis=2), np.concatenate([-hxx, -hxl], axis=2)], axis=1)
+    left = np.concatenate([fu, -hxu], axis=1)
+    right = np.concatenate([hux, hul], axis=2)
+    try:
+        return K0 - left @ np.linalg.solve(huu, right)
+    except np.linalg.LinAlgError:
+        out = np.full_like(K0, np.nan)
+        for k in range(K0.shape[0]):
+            try:
+                out[k] = K0[k] - left[k] @ np.linalg.solve(huu[k], right[k])
+            except np.linalg.LinAlgError:
+                pass
+        return out
+
+
+def hamiltonian_matrix(
+    problem: Problem, params: Mapping[str, object] | None = None, *, at: Mapping[str, Any] | None = None
+) -> np.ndarray:
+    """The continuous Hamiltonian matrix K, control eliminated: d(x, λ)/dt = K (x, λ) + k.
+
+    Parameters
+    ----------
+    problem : Problem
+    params : mapping, optional
+        Parameter overrides.
+    at : mapping, optional
+        ``{"x", "u", "lam"}``: the point of linearisation (zero by default, which is
+        exact for a linear-quadratic problem).
+
+    Returns
+    -------
+    ndarray, shape (2nx, 2nx)
+        K = [[f_x, 0], [−H_xx, −f_xᵀ]] − [[f_u], [−H_xu]] H_uu⁻¹ [H_ux, f_uᵀ] from
+        ẋ = f, λ̇ = −∇ₓH, 0 = ∇ᵤH (paper's Eq. 5).  For the jellyfish its eigenvalues
+        are ±γ.  NaN when H_uu is singular.
+    """
+    p = problem.parameter_vector(problem.values(params))
+    at = at or {}
+    x = np.asarray(at.get("x", np.zeros(problem.nx)), dtype=float).ravel()
+    u = np.asarray(at.get("u", np.zeros(problem.nu)), dtype=float).ravel()
+    lam = np.asarray(at.get("lam", np.zeros(problem.nx)), dtype=float).ravel()
+    blocks = [np.array(b)[None] for b in _ham_jacobian(problem)(x, u, lam, p)]
+    return _continuous_from_blocks(blocks)[0]
+
+
+def _hamiltonian_matrices(problem: Problem, result: Result) -> np.ndarray:
+    """K at every step's τ-point (x_{n−τ}, u_n, λ_{n−τ_λ}), shape (N, 2nx, 2nx)."""
+    x, lam, u = _trajectory(problem, result)
+    N = u.shape[0]
+    tx, tl = result.scheme.tau_x, result.scheme.tau_lam
+    xm = tx * x[:-1] + (1 - tx) * x[1:]
+    lm = tl * lam[:-1] + (1 - tl) * lam[1:]
+    p = problem.parameter_vector(result.params)
+    blocks = [_unmap(b, N) for b in _mapped(problem, "ham", N)(xm.T, u.T, lm.T, p)]
+    return _continuous_from_blocks(blocks)
+
+
+# ---------------------------------------------------------------------- classification
+def _eigvals(M: np.ndarray) -> np.ndarray:
+    """Eigenvalues of a stack (K, n, n); a NaN matrix (singular step) gives infinities."""
+    out = np.full(M.shape[:2], complex(np.inf, 0.0))
+    ok = np.all(np.isfinite(M), axis=(1, 2))
+    if np.any(ok):
+        out[ok] = np.linalg.eigvals(M[ok])
+    return out
+
+
+def _sorted_discrete(d: np.ndarray) -> np.ndarray:
+    key = np.lexsort((-np.angle(d), -np.abs(d)))
+    return d[key]
+
+
+def _sorted_continuous(c: np.ndarray) -> np.ndarray:
+    key = np.lexsort((-c.imag, -c.real))
+    return c[key]
+
+
+@dataclass(frozen=True)
+class Classification:
+    """Outcome of :func:`classify` for one step."""
+
+    oscillatory: bool
+    dichotomy_preserved: bool
+    n_growing: int
+    n_growing_continuous: int
+    oscillatory_modes: tuple[int, ...]
+
+
+def classify(
+    discrete: np.ndarray,
+    continuous: np.ndarray,
+    dt: float,
+    *,
+    growth_tol: float = GROWTH_TOL,
+    angle_tol: float = ANGLE_TOL,
+) -> Classification:
+    """Classify the discrete eigenvalues of one step against the continuous ones.
+
+    Parameters
+    ----------
+    discrete : array_like of complex, shape (2nx,)
+        Eigenvalues of the transfer matrix.
+    continuous : array_like of complex, shape (2nx,)
+        Eigenvalues μ of the continuous Hamiltonian matrix.
+    dt : float
+    growth_tol : float
+        A discrete mode grows when log|μ_d| > growth_tol, a continuous one when
+        Re(μ)Δt > growth_tol (so round-off on a centre does not count).
+    angle_tol : float
+        Half-angle of the cones, radians: a discrete eigenvalue is "near the negative
+        real axis" when |arg μ_d| ≥ π − angle_tol; e^{μΔt} is "real positive" when the
+        angle Im(μ)Δt, wrapped to (−π, π], is within ±angle_tol.
+
+    Returns
+    -------
+    Classification
+
+    Notes
+    -----
+    Discrete and continuous eigenvalues are paired by rank: the k-th largest |μ_d| with
+    the k-th largest Re μ (ties by imaginary part).  For the τ-schemes on a real mode
+    μ the map μ ↦ (1 + τμΔt)/(1 − (1 − τ)μΔt) keeps the larger modulus on the larger
+    μ, so the pairing is exact on the jellyfish; in general it is the natural
+    small-Δt pairing (μ_d ≈ e^{μΔt}).
+    """
+    d = _sorted_discrete(np.asarray(discrete, dtype=complex).ravel())
+    c = _sorted_continuous(np.asarray(continuous, dtype=complex).ravel())
+    with np.errstate(divide="ignore"):
+        n_grow = int(np.sum(np.log(np.abs(d)) > growth_tol))
+    n_grow_c = int(np.sum(c.real * dt > growth_tol))
+    modes = []
+    for k, (dk, ck) in enumerate(zip(d, c)):
+        if not (np.isfinite(dk) and np.isfinite(ck)):
+            continue
+        turn_c = math.remainder(ck.imag * dt, 2 * math.pi)
+        if dk != 0 and abs(cmath.phase(dk)) >= math.pi - angle_tol and abs(turn_c) <= angle_tol:
+            modes.append(k)
+    return Classification(bool(modes), n_grow == n_grow_c, n_grow, n_grow_c, tuple(modes))
+
+
+@dataclass(frozen=True)
+class StabilityReport:
+    """Linear stability of a discrete Hamiltonian system at one parameter point.
+
+    Attributes
+    ----------
+    model : str
+    scheme : Scheme
+        The indirect scheme analysed (a direct transcription's pairing for ``direct``).
+    dt, alpha : float
+    params : dict
+    matrix : ndarray, shape (2nx, 2nx)
+        Transfer matrix M.
+    affine : ndarray, shape (2nx,)
+        Affine part m.
+    eigenvalues : ndarray of complex
+        Eigenvalues of M, by decreasing modulus.
+    continuous_matrix : ndarray, shape (2nx, 2nx)
+        Continuous Hamiltonian matrix K (control eliminated).
+    continuous_eigenvalues : ndarray of complex
+        Eigenvalues of K, by decreasing real part.
+    spectral_radius : float
+        ρ(M) (inf when the step is singular).
+    spectral_radius_le_1 : bool
+        The paper's IVP notion ρ ≤ 1.
+    n_growing, n_growing_continuous : int
+        Discrete |μ| > 1 and continuous Re μ > 0 counts.
+    dichotomy_preserved : bool
+        n_growing == n_growing_continuous: the notion the toolkit warns on.
+    oscillatory : bool
+        Some discrete eigenvalue near the negative real axis has a real positive
+        continuous counterpart e^{μΔt}.
+    singular : bool
+    """
+
+    model: str
+    scheme: Scheme
+    dt: float
+    alpha: float
+    params: dict[str, float]
+    matrix: np.ndarray
+    affine: np.ndarray
+    eigenvalues: np.ndarray
+    continuous_matrix: np.ndarray
+    continuous_eigenvalues: np.ndarray
+    spectral_radius: float
+    spectral_radius_le_1: bool
+    n_growing: int
+    n_growing_continuous: int
+    dichotomy_preserved: bool
+    oscillatory: bool
+    singular: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready keys (eigenvalues as [re, im] pairs)."""
+        return {
+            "model": self.model,
+            "scheme": self.scheme,
+            "tau": self.scheme.tau_x,
+            "tau_costate": self.scheme.tau_lam,
+            "dt": self.dt,
+            "alpha": self.alpha,
+            "params": dict(self.params),
+            "eigenvalues": _pairs(self.eigenvalues),
+            "spectral_radius": self.spectral_radius,
+            "spectral_radius_le_1": self.spectral_radius_le_1,
+            "continuous_eigenvalues": _pairs(self.continuous_eigenvalues),
+            "n_growing": self.n_growing,
+            "n_growing_continuous": self.n_growing_continuous,
+            "dichotomy_preserved": self.dichotomy_preserved,
+            "oscillatory": self.oscillatory,
+            "singular": self.singular,
+            "transfer_matrix": self.matrix,
+            "affine": self.affine,
+            "continuous_matrix": self.continuous_matrix,
+        }
+
+
+def _pairs(z: np.ndarray) -> list[list[float]]:
+    return [[float(v.real), float(v.imag)] for v in np.asarray(z, dtype=complex).ravel()]
+
+
+def analyse(
+    problem: Problem,
+    dt: float,
+    scheme: Scheme | float | str,
+    params: Mapping[str, object] | None = None,
+    *,
+    growth_tol: float = GROWTH_TOL,
+    angle_tol: float = ANGLE_TOL,
+) -> StabilityReport:
+    """Stability of a linear-quadratic problem's discrete system at one point.
+
+    Parameters
+    ----------
+    problem : Problem
+        Linear-quadratic.
+    dt : float
+    scheme : Scheme, float or str
+        Indirect scheme (use :func:`scheme_for` for the direct transcription).
+    params : mapping, optional
+    growth_tol, angle_tol : float
+        See :func:`classify`.
+
+    Returns
+    -------
+    StabilityReport
+
+    Notes
+    -----
+    On the jellyfish the eigenvalues are the paper's Eq. 15 (MP) and Eq. 22 (iE); see
+    :func:`ocpstab.models.jellyfish.indirect_eigenvalues` for every τ.
+    """
+    scheme = as_scheme(scheme)
+    values = problem.values(params)
+    tm = transfer_matrix(problem, dt, scheme, values)
+    K = hamiltonian_matrix(problem, values)
+    d = _sorted_discrete(_eigvals(tm.M[None])[0])
+    c = _sorted_continuous(np.linalg.eigvals(K) if np.all(np.isfinite(K)) else np.full(len(d), np.nan + 0j))
+    cl = classify(d, c, dt, growth_tol=growth_tol, angle_tol=angle_tol)
+    rho = float(np.max(np.abs(d)))
+    return StabilityReport(
+        model=problem.name,
+        scheme=scheme,
+        dt=float(dt),
+        alpha=values["alpha"],
+        params=values,
+        matrix=tm.M,
+        affine=tm.m,
+        eigenvalues=d,
+        continuous_matrix=K,
+        continuous_eigenvalues=c,
+        spectral_radius=rho,
+        spectral_radius_le_1=bool(rho <= 1.0),
+        n_growing=cl.n_growing,
+        n_growing_continuous=cl.n_growing_continuous,
+        dichotomy_preserved=cl.dichotomy_preserved,
+        oscillatory=cl.oscillatory,
+        singular=tm.singular,
+    )
+
+
+@dataclass(frozen=True)
+class StepwiseStability:
+    """Stability of the linearisation of a computed solution, step by step.
+
+    Attributes
+    ----------
+    model : str
+    scheme : Scheme
+    dt, alpha : float
+    matrices : ndarray, shape (N, 2nx, 2nx)
+        M_n.
+    eigenvalues : ndarray of complex, shape (N, 2nx)
+        Eigenvalues of M_n, each row by decreasing modulus.
+    continuous_eigenvalues : ndarray of complex, shape (N, 2nx)
+        Eigenvalues of K at step n's τ-point, by decreasing real part.
+    spectral_radius : ndarray, shape (N,)
+    oscillatory : ndarray of bool, shape (N,)
+    dichotomy_preserved : ndarray of bool, shape (N,)
+    n_growing, n_growing_continuous : ndarray of int, shape (N,)
+    """
+
+    model: str
+    scheme: Scheme
+    dt: float
+    alpha: float
+    matrices: np.ndarray
+    eigenvalues: np.ndarray
+    continuous_eigenvalues: np.ndarray
+    spectral_radius: np.ndarray
+    oscillatory: np.ndarray
+    dichotomy_preserved: np.ndarray
+    n_growing: np.ndarray
+    n_growing_continuous: np.ndarray
+
+    @property
+    def max_spectral_radius(self) -> float:
+        """max_n ρ(M_n)."""
+        return float(np.max(self.spectral_radius))
+
+    @property
+    def any_oscillatory(self) -> bool:
+        """True if some step has an oscillatory mode."""
+        return bool(np.any(self.oscillatory))
+
+    @property
+    def steps_lost(self) -> np.ndarray:
+        """Indices n (1-based step numbers) where the dichotomy is lost."""
+        return np.flatnonzero(~self.dichotomy_preserved) + 1
+
+    @property
+    def all_dichotomy_preserved(self) -> bool:
+        """True if no step loses the dichotomy."""
+        return bool(np.all(self.dichotomy_preserved))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (per-step arrays included)."""
+        worst = int(np.argmax(self.spectral_radius))
+        return {
+            "model": self.model,
+            "scheme": self.scheme,
+            "tau": self.scheme.tau_x,
+            "tau_costate": self.scheme.tau_lam,
+            "dt": self.dt,
+            "alpha": self.alpha,
+            "steps": len(self.spectral_radius),
+            "spectral_radius": self.max_spectral_radius,
+            "spectral_radius_le_1": bool(self.max_spectral_radius <= 1.0),
+            "eigenvalues": _pairs(self.eigenvalues[worst]),
+            "continuous_eigenvalues": _pairs(self.continuous_eigenvalues[worst]),
+            "worst_step": worst + 1,
+            "oscillatory": self.any_oscillatory,
+            "oscillatory_steps": int(np.sum(self.oscillatory)),
+            "dichotomy_preserved": self.all_dichotomy_preserved,
+            "dichotomy_lost_steps": [int(k) for k in self.steps_lost],
+            "per_step": {
+                "spectral_radius": self.spectral_radius,
+                "oscillatory": self.oscillatory,
+                "dichotomy_preserved": self.dichotomy_preserved,
+                "n_growing": self.n_growing,
+                "n_growing_continuous": self.n_growing_continuous,
+            },
+        }
+
+
+def analyse_result(
+    problem: Problem, result: Result, *, growth_tol: float = GROWTH_TOL, angle_tol: float = ANGLE_TOL
+) -> StepwiseStability:
+    """Step-by-step stability of the linearisation around a computed indirect solution.
+
+    Parameters
+    ----------
+    problem : Problem
+    result : Result
+        An indirect solution with nodal costates (for the direct transcription, solve
+        its pairing ``Scheme(τ, 1 − τ)`` indirectly, or pass a result whose costates
+        were mapped to the nodes).
+    growth_tol, angle_tol : float
+        See :func:`classify`.
+
+    Returns
+    -------
+    StepwiseStability
+
+    Notes
+    -----
+    The per-step Jacobians come from one mapped CasADi Function over the N steps; the
+    continuous matrix K is evaluated at the step's τ-point.  This is the frozen
+    coefficient analysis: each step is judged as if its linearisation held everywhere.
+    """
+    M, _, _ = linearised_transfer_matrices(problem, result)
+    K = _hamiltonian_matrices(problem, result)
+    d = _eigvals(M)
+    c = _eigvals(K)
+    N = M.shape[0]
+    osc = np.zeros(N, dtype=bool)
+    keep = np.zeros(N, dtype=bool)
+    ng = np.zeros(N, dtype=int)
+    ngc = np.zeros(N, dtype=int)
+    for n in range(N):  # numpy loop over small matrices
+        d[n] = _sorted_discrete(d[n])
+        c[n] = _sorted_continuous(c[n])
+        cl = classify(d[n], c[n], result.dt, growth_tol=growth_tol, angle_tol=angle_tol)
+        osc[n], keep[n], ng[n], ngc[n] = cl.oscillatory, cl.dichotomy_preserved, cl.n_growing, cl.n_growing_continuous
+    return StepwiseStability(
+        model=problem.name,
+        scheme=result.scheme,
+        dt=result.dt,
+        alpha=result.alpha,
+        matrices=M,
+        eigenvalues=d,
+        continuous_eigenvalues=c,
+        spectral_radius=np.max(np.abs(d), axis=1),
+        oscillatory=osc,
+        dichotomy_preserved=keep,
+        n_growing=ng,
+        n_growing_continuous=ngc,
+    )
+
+
+# ---------------------------------------------------------------------- solve hook
+def dichotomy_warning(problem: Problem, result: Result) -> str | None:
+    """Why a solve must not be trusted because its discrete system lost the dichotomy.
+
+    Parameters
+    ----------
+    problem : Problem
+    result : Result
+        An indirect result (its scheme, Δt, parameters and, for a nonlinear problem,
+        its solution are used).
+
+    Returns
+    -------
+    str or None
+        None when the dichotomy is preserved (or cannot be judged).
+
+    Notes
+    -----
+    Criterion.  Linear-quadratic problem: the transfer matrix at the point, whose
+    dichotomy decides the conditioning of the whole discrete boundary-value problem
+    (a growing mode turned decaying must meet the terminal condition with an
+    amplitude ~ |μ|^{−N}; on the jellyfish with iE and γΔt > 2 this is the
+    |v| ≈ 1e19 blow-up).  It is judged whether or not the solver converged, since it
+    is the cause of the failure.  Nonlinear problem: the frozen-coefficient
+    linearisation around the converged solution, step by step; the solve is flagged
+    when the dichotomy is lost at any step at which the continuous linearisation is
+    hyperbolic (every continuous eigenvalue with |Re μ|Δt above the growth
+    tolerance: on a centre the counts carry no meaning).  A solve that did not
+    converge is not linearised (its iterate is not a solution) and keeps its status.
+    """
+    if problem.is_linear_quadratic:
+        rep = analyse(problem, result.dt, result.scheme, result.params)
+        if rep.dichotomy_preserved:
+            return None
+        eig = ", ".join(_fmt(v) for v in rep.eigenvalues)
+        return (
+            f"Transfer matrix at this point: {rep.n_growing} eigenvalue(s) with |mu| > 1 (eigenvalues {eig}) "
+            f"against {rep.n_growing_continuous} continuous eigenvalue(s) with Re > 0."
+        )
+    if not result.success:
+        return None
+    step = analyse_result(problem, result)
+    c = step.continuous_eigenvalues
+    hyperbolic = np.all(np.isfinite(c), axis=1) & np.all(np.abs(c.real) * step.dt > GROWTH_TOL, axis=1)
+    lost = ~step.dichotomy_preserved & hyperbolic
+    if not np.any(lost):
+        return None
+    steps = np.flatnonzero(lost) + 1
+    shown = ", ".join(str(k) for k in steps[:8]) + (" ..." if len(steps) > 8 else "")
+    k = steps[0] - 1
+    return (
+        f"Linearised around the solution, {len(steps)} of {len(lost)} steps lose the dichotomy (steps {shown}; "
+        f"step {k + 1}: {step.n_growing[k]} discrete |mu| > 1 against {step.n_growing_continuous[k]} "
+        "continuous Re > 0)."
+    )
+
+
+def _fmt(v: complex) -> str:
+    return f"{v.real:.6g}" + (f"{v.imag:+.3g}j" if v.imag != 0 else "")
+
+
+def flag_unstable(problem: Problem, result: Result) -> Result:
+    """`result`, or a copy with ``Status.UNSTABLE`` when :func:`dichotomy_warning` objects.
+
+    The hook :func:`ocpstab.solve_indirect` applies to every result it returns.
+    """
+    reason = dichotomy_warning(problem, result)
+    if reason is None:
+        return result
+    solver = result.stats.get("solver", result.method)
+    was = f" (solver outcome: {result.status.value})" if result.status is not Status.SUCCESS else ""
+    message = f"{solver}: {result.stats.get('solver_status', '')}{was}. {Status.UNSTABLE.explanation} {reason}"
+    stats = {**result.stats, "dichotomy": reason}
+    return dataclasses.replace(result, success=False, status=Status.UNSTABLE, message=message, stats=stats)
+
+
+# ---------------------------------------------------------------------- theoretical onset
+@dataclass(frozen=True)
+class TheoreticalOnset:
+    """The α at which an eigenvalue of the transfer matrix crosses to the negative axis.
+
+    Attributes
+    ----------
+    alpha : float or None
+        The largest crossing in the range; None if there is none.
+    kind : {"crossing", "always", "never"}
+        ``crossing``: oscillatory below `alpha`, not above (up to the range's top);
+        ``always``: oscillatory at the top of the range already (no threshold);
+        ``never``: not oscillatory anywhere on the scan.
+    bracket : tuple of float or None
+        (lo, hi) with lo oscillatory and hi not, after bisection.
+    alpha_range : tuple of float
+    scheme : Scheme
+    dt : float
+    """
+
+    alpha: float | None
+    kind: str
+    bracket: tuple[float, float] | None
+    alpha_range: tuple[float, float]
+    scheme: Scheme
+    dt: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready keys."""
+        return {
+            "alpha": self.alpha,
+            "kind": self.kind,
+            "bracket": list(self.bracket) if self.bracket else None,
+            "alpha_range": list(self.alpha_range),
+            "scheme": self.scheme,
+            "dt": self.dt,
+        }
+
+
+def check_alpha_range(alpha_range: tuple[float, float]) -> tuple[float, float]:
+    """Validate (lo, hi) with 0 < lo < hi, both finite."""
+    try:
+        lo, hi = (float(v) for v in alpha_range)
+    except (TypeError, ValueError):
+        raise InputError(f"`alpha_range` must be two numbers (lo, hi), got {alpha_range!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        raise InputError(f"`alpha_range` must satisfy 0 < lo < hi (finite), got ({lo:g}, {hi:g})")
+    return lo, hi
+
+
+def theoretical_onset(
+    problem: Problem,
+    dt: float,
+    scheme: Scheme | float | str,
+    params: Mapping[str, object] | None = None,
+    *,
+    alpha_range: tuple[float, float] = (1e-8, 1e4),
+    scan_factor: float = 10**0.25,
+    rtol: float = 1e-12,
+) -> TheoreticalOnset:
+    """The theoretical oscillation onset of a linear-quadratic model, found numerically.
+
+    Scans α down from the top of `alpha_range` by `scan_factor` until the transfer
+    matrix becomes oscillatory (:func:`classify`), then bisects in log α on that sign
+    function to relative width `rtol`.
+
+    Parameters
+    ----------
+    problem : Problem
+        Linear-quadratic.
+    dt : float
+    scheme : Scheme, float or str
+        Indirect scheme (``scheme_for("direct", τ)`` for the direct transcription).
+    params : mapping, optional
+        Other parameter values (alpha is swept).
+    alpha_range : (float, float)
+    scan_factor : float
+        Ratio between scan points (> 1).
+    rtol : float
+        Relative width of the final bracket.
+
+    Returns
+    -------
+    TheoreticalOnset
+
+    Notes
+    -----
+    The crossing passes through 0 or ∞ (a pole of the step's implicit part), so the
+    sign function, not the eigenvalue, is bisected.  For the jellyfish the result is
+    :func:`ocpstab.models.jellyfish.alpha_threshold` (indirect) and
+    :func:`ocpstab.models.jellyfish.direct_alpha_threshold` (direct pairing).
+    """
+    scheme = as_scheme(scheme)
+    lo, hi = check_alpha_range(alpha_range)
+    if not scan_factor > 1:
+        raise InputError(f"`scan_factor` must be > 1, got {scan_factor!r}")
+    base = problem.values(params)
+
+    def osc(a: float) -> bool:
+        return analyse(problem, dt, scheme, {**base, "alpha": a}).oscillatory
+
+    if osc(hi):
+        return TheoreticalOnset(None, "always", None, (lo, hi), scheme, float(dt))
+    upper, lower = hi, None
+    while upper > lo:
+        a = max(lo, upper / scan_factor)
+        if osc(a):
+            lower = a
+            break
+        upper = a
+    if lower is None:
+        return TheoreticalOnset(None, "never", None, (lo, hi), scheme, float(dt))
+    while upper / lower > 1 + rtol:
+        mid = math.sqrt(lower * upper)
+        if mid in (lower, upper):
+            break
+        if osc(mid):
+            lower = mid
+        else:
+            upper = mid
+    return TheoreticalOnset(math.sqrt(lower * upper), "crossing", (lower, upper), (lo, hi), scheme, float(dt))
