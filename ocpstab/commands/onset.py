@@ -1,0 +1,73 @@
+"""``ocpstab onset``: the observed oscillation onset in α (bisection) against the theory."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from .._io import write_json
+from ..errors import InputError
+from ..result import jsonable
+from ._common import add_model_argument, add_point_arguments, resolve_point
+
+METHODS = ("indirect", "direct")
+
+
+def parse_alpha_range(text: str) -> tuple[float, float]:
+    """Parse ``LO:HI`` with 0 < LO < HI.
+
+    Raises
+    ------
+    InputError
+        Naming ``--alpha-range`` and what was expected.
+    """
+    lo_text, sep, hi_text = text.partition(":")
+    try:
+        lo, hi = float(lo_text), float(hi_text)
+    except ValueError:
+        raise InputError(f"`--alpha-range` expects LO:HI with two numbers, got {text!r}") from None
+    if not sep or not (math.isfinite(lo) and math.isfinite(hi)) or not 0 < lo < hi:
+        raise InputError(f"`--alpha-range` expects LO:HI with 0 < LO < HI, got {text!r}")
+    return lo, hi
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "onset",
+        help="observed oscillation onset in alpha (bisection) against the theory",
+        description="Scan alpha down, then bisect in log alpha, for the alpha below which the oscillation "
+        "index calls the computed solution oscillatory; report it beside the transfer matrix's onset.",
+    )
+    add_model_argument(p)
+    p.add_argument("--method", choices=METHODS, required=True, help="indirect or direct")
+    add_point_arguments(p, alpha=False)
+    p.add_argument("--alpha-range", default="1e-6:10", metavar="LO:HI", help="alpha search range (default 1e-6:10)")
+    p.add_argument("--rtol", type=float, default=1e-3, help="relative width of the final bracket (default 1e-3)")
+    p.add_argument("--json", metavar="FILE", help="write the result as JSON ('-' for standard output)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..oscillation import observed_onset
+
+    point = resolve_point(args)
+    lo, hi = parse_alpha_range(args.alpha_range)
+    onset = observed_onset(
+        point.problem,
+        point.dt,
+        method=args.method,
+        scheme=point.scheme,
+        params=point.values,
+        alpha_range=(lo, hi),
+        rtol=args.rtol,
+    )
+    params = {k: v for k, v in point.values.items() if k != "alpha"}
+    payload = {"model": point.problem.name, **onset.to_dict(), "params": params}
+    if args.json:
+        write_json(args.json, jsonable(payload))
+    else:
+        print(
+            f"{point.problem.name} {args.method} {point.scheme.name} dt={point.dt:g}: observed onset "
+            f"{onset.observed_alpha}, theory {onset.theory_alpha}, bracket {onset.bracket} ({onset.note})"
+        )
+    return 0

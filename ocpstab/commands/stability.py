@@ -1,0 +1,70 @@
+"""``ocpstab stability``: eigenvalues, spectral radius, oscillation and dichotomy at one point."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from .._io import write_json
+from ..result import jsonable
+from ._common import add_model_argument, add_point_arguments, resolve_point
+
+METHODS = ("indirect", "direct")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "stability",
+        help="linear stability of the discrete Hamiltonian system at one point",
+        description="Transfer-matrix eigenvalues, spectral radius, oscillation and dichotomy at one point. "
+        "A linear-quadratic model is analysed at the parameter point; a nonlinear one is solved there "
+        "(indirectly) and linearised around the solution step by step. The direct method is analysed "
+        "through its partitioned pairing Scheme(tau, 1 - tau). The toolkit warns on the dichotomy.",
+    )
+    add_model_argument(p)
+    add_point_arguments(p)
+    p.add_argument("--method", choices=METHODS, default="indirect", help="indirect (default) or direct")
+    p.add_argument("--json", metavar="FILE", help="write the analysis as JSON ('-' for standard output)")
+    p.set_defaults(run=run)
+
+
+def stability_payload(problem, values, scheme, dt: float, method: str) -> tuple[dict[str, Any], bool]:
+    """The JSON of ``ocpstab stability`` and whether the analysis could be made."""
+    from ..indirect import solve_indirect
+    from ..stability import analyse, analyse_result, scheme_for, theoretical_onset
+
+    analysed = scheme_for(method, scheme)
+    head = {"model": problem.name, "method": method, "scheme": analysed, "warns_on": "dichotomy_preserved"}
+    if problem.is_linear_quadratic:
+        rep = analyse(problem, dt, analysed, values)
+        onset = theoretical_onset(problem, dt, analysed, values)
+        out = {**head, **rep.to_dict(), "alpha_threshold": onset.alpha, "alpha_threshold_kind": onset.kind}
+        out["linearised"] = False
+        return out, True
+    result = solve_indirect(problem, dt, analysed, values)
+    solve = {"success": result.success, "status": result.status.value, "message": result.message}
+    if not result.success and result.status.value != "dichotomy_lost":
+        return {**head, "linearised": True, "solve": solve, "alpha_threshold": None}, False
+    step = analyse_result(problem, result)
+    out = {**head, **step.to_dict(), "alpha_threshold": None, "linearised": True, "solve": solve}
+    out["params"] = dict(values)
+    return out, True
+
+
+def run(args: argparse.Namespace) -> int:
+    point = resolve_point(args)
+    payload, ok = stability_payload(point.problem, point.values, point.scheme, point.dt, args.method)
+    if args.json:
+        write_json(args.json, jsonable(payload))
+    else:
+        if not ok:
+            print(f"{point.problem.name}: the solve to linearise around failed: {payload['solve']['message']}")
+        else:
+            eig = ", ".join(f"{re:.6g}" + (f"{im:+.3g}j" if im else "") for re, im in payload["eigenvalues"])
+            print(
+                f"{point.problem.name} {args.method} {payload['scheme'].name} alpha={point.values['alpha']:g} "
+                f"dt={point.dt:g}: eigenvalues [{eig}], spectral radius {payload['spectral_radius']:.6g}, "
+                f"oscillatory {payload['oscillatory']}, dichotomy preserved {payload['dichotomy_preserved']}, "
+                f"alpha_threshold {payload['alpha_threshold']}"
+            )
+    return 0 if ok else 1

@@ -1,0 +1,257 @@
+"""Transfer matrices, eigenvalues, dichotomy and theoretical onsets against closed forms and hand-written systems."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ocpstab import IE, MP, Problem, Scheme, Status, solve_indirect
+from ocpstab.models.jellyfish import (
+    alpha_threshold,
+    dichotomy_lost,
+    direct_alpha_threshold,
+    direct_eigenvalues,
+    eq15_eigenvalues,
+    eq22_eigenvalues,
+    gamma,
+    indirect_eigenvalues,
+)
+from ocpstab.stability import (
+    analyse,
+    analyse_result,
+    hamiltonian_matrix,
+    linearised_transfer_matrices,
+    scheme_for,
+    theoretical_onset,
+    transfer_matrix,
+)
+
+from .test_jellyfish_indirect import paper_A, paper_B
+
+TAUS = [0.0, 0.25, 0.5, 0.75, 1.0]
+ALPHAS = [1e-4, 1e-3, 3e-3, 1e-2, 1e-1, 1.0]
+DTS = [0.02, 0.05, 0.1, 0.25, 0.5]
+
+
+def reference_matrix(tx, tl, dt, alpha, m=1.0, b=1.0, a=1.0, vt=20.0):
+    """The jellyfish's partitioned (tx, tl) scheme, written out by hand: L z_n = R z_{n-1} + c."""
+    beta, s, h = b / m, 1.0 / (alpha * m * m), dt
+    # state: (v_n - v_{n-1})/h = -beta v_tx - s lam_tl - a ; adjoint: (lam_n - lam_{n-1})/h = -(v_tx - vt) + beta lam_tl
+    L = np.array([[1 + beta * (1 - tx) * h, s * (1 - tl) * h], [(1 - tx) * h, 1 - beta * (1 - tl) * h]])
+    R = np.array([[1 - beta * tx * h, -s * tl * h], [-tx * h, 1 + beta * tl * h]])
+    c = np.array([-a * h, vt * h])
+    return np.linalg.solve(L, R), np.linalg.solve(L, c)
+
+
+def rel(a, b):
+    a, b = np.asarray(a, dtype=complex), np.asarray(b, dtype=complex)
+    return float(np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b))))
+
+
+def by_value(z):
+    return np.sort_complex(np.asarray(z, dtype=complex))
+
+
+@pytest.mark.parametrize("tau", TAUS)
+def test_numeric_matrix_and_eigenvalues_equal_closed_forms(jelly, tau):
+    for alpha in ALPHAS:
+        for dt in DTS:
+            x = gamma(alpha) * dt
+            if min(abs(1 - (1 - tau) * x), abs(1 - tau * x)) < 1e-6:
+                continue  # at a pole the matrix does not exist
+            tm = transfer_matrix(jelly, dt, tau, {"alpha": alpha})
+            M_ref, m_ref = reference_matrix(tau, tau, dt, alpha)
+            assert rel(tm.M, M_ref) < 1e-10 and rel(tm.m, m_ref) < 1e-10
+            rep = analyse(jelly, dt, tau, {"alpha": alpha})
+            assert rel(by_value(rep.eigenvalues), by_value(indirect_eigenvalues(tau, dt, alpha))) < 1e-10
+            assert rep.spectral_radius == pytest.approx(max(abs(e) for e in indirect_eigenvalues(tau, dt, alpha)))
+            # the direct transcription's pairing (tau, 1 - tau)
+            pairing = scheme_for("direct", tau)
+            tm = transfer_matrix(jelly, dt, pairing, {"alpha": alpha})
+            M_ref, m_ref = reference_matrix(tau, 1 - tau, dt, alpha)
+            assert rel(tm.M, M_ref) < 1e-10 and rel(tm.m, m_ref) < 1e-10
+            rep = analyse(jelly, dt, pairing, {"alpha": alpha})
+            assert rel(by_value(rep.eigenvalues), by_value(direct_eigenvalues(tau, dt, alpha))) < 1e-10
+            # symplectic: a reciprocal pair (the small one is computed to eps * |M|), real, dichotomy preserved
+            assert abs(rep.eigenvalues[0] * rep.eigenvalues[1] - 1) < 1e-12 * max(1.0, abs(rep.eigenvalues[0]))
+            assert np.all(rep.eigenvalues.imag == 0) and rep.dichotomy_preserved
+
+
+@pytest.mark.parametrize("alpha", [1e-1, 1e-2, 3e-3, 1e-3])
+@pytest.mark.parametrize("dt", [0.1, 0.05])
+def test_paper_matrices_A_B_and_eq15_eq22(jelly, alpha, dt):
+    A, a = paper_A(dt, alpha)
+    B, b = paper_B(dt, alpha)
+    tm = transfer_matrix(jelly, dt, MP, {"alpha": alpha})
+    assert rel(tm.M, A) < 1e-10 and rel(tm.m, a) < 1e-10
+    tm = transfer_matrix(jelly, dt, IE, {"alpha": alpha})
+    assert rel(tm.M, B) < 1e-10 and rel(tm.m, b) < 1e-10
+    mp = analyse(jelly, dt, MP, {"alpha": alpha}).eigenvalues
+    ie = analyse(jelly, dt, IE, {"alpha": alpha}).eigenvalues
+    assert rel(by_value(mp), by_value(eq15_eigenvalues(dt, alpha))) < 1e-10
+    assert rel(by_value(ie), by_value(eq22_eigenvalues(dt, alpha))) < 1e-10
+    assert rel(by_value(np.linalg.eigvals(A)), by_value(eq15_eigenvalues(dt, alpha))) < 1e-10
+
+
+@pytest.mark.parametrize("alpha", [1e-6, 1e-2, 10.0])
+def test_continuous_hamiltonian_matrix(jelly, alpha):
+    K = hamiltonian_matrix(jelly, {"alpha": alpha})
+    assert np.allclose(K, [[-1.0, -1.0 / alpha], [-1.0, 1.0]], rtol=1e-14)
+    g = gamma(alpha)
+    assert rel(by_value(analyse(jelly, 0.1, MP, {"alpha": alpha}).continuous_eigenvalues), [-g, g]) < 1e-12
+
+
+@pytest.mark.parametrize("tau", TAUS)
+def test_oscillatory_exactly_when_an_eigenvalue_is_negative(jelly, tau):
+    for alpha in ALPHAS:
+        for dt in DTS:
+            e = indirect_eigenvalues(tau, dt, alpha)
+            if min(abs(v) for v in e) < 1e-9 or max(abs(v) for v in e) > 1e9:
+                continue
+            assert analyse(jelly, dt, tau, {"alpha": alpha}).oscillatory == (min(e) < 0)
+            ed = direct_eigenvalues(tau, dt, alpha)
+            assert analyse(jelly, dt, Scheme(tau, 1 - tau), {"alpha": alpha}).oscillatory == (min(ed) < 0)
+
+
+def alpha_for(x, dt):
+    """The alpha at which gamma * dt = x (m = b = 1)."""
+    return 1.0 / ((x / dt) ** 2 - 1.0)
+
+
+@pytest.mark.parametrize("dt", [0.05, 0.1, 0.2])
+def test_ie_loses_dichotomy_exactly_when_gamma_dt_exceeds_2(jelly, dt):
+    for x, lost in [(2 * (1 - 1e-6), False), (2 * (1 + 1e-6), True), (1.9, False), (2.1, True)]:
+        alpha = alpha_for(x, dt)
+        assert dichotomy_lost(0.0, dt, alpha) is lost
+        rep = analyse(jelly, dt, IE, {"alpha": alpha})
+        assert rep.dichotomy_preserved is (not lost)
+        assert rep.n_growing_continuous == 1 and rep.n_growing == (0 if lost else 1)
+        assert rep.oscillatory  # gamma dt > 1: the growing mode's eigenvalue 1/(1 - gamma dt) < 0
+        r = solve_indirect(jelly, dt, IE, {"alpha": alpha})
+        assert r.success is (not lost)
+        assert (r.status is Status.UNSTABLE) is lost
+        if lost:
+            assert "dichotomy" in r.message and "|mu| > 1" in r.message
+
+
+@pytest.mark.parametrize("tau", [0.0, 0.25, 0.75, 1.0])
+def test_general_tau_dichotomy_limit(jelly, tau):
+    dt = 0.1
+    limit = 2 / abs(1 - 2 * tau)
+    for x, lost in [(limit * (1 - 1e-6), False), (limit * (1 + 1e-6), True)]:
+        rep = analyse(jelly, dt, tau, {"alpha": alpha_for(x, dt)})
+        assert rep.dichotomy_preserved is (not lost)
+        assert rep.n_growing == (1 if not lost else (0 if tau < 0.5 else 2))
+
+
+def test_mp_never_loses_the_dichotomy(jelly):
+    for alpha in np.logspace(-8, 2, 41):
+        for dt in DTS:
+            if abs(gamma(alpha) * dt - 2) < 1e-6:
+                continue
+            assert analyse(jelly, dt, MP, {"alpha": alpha}).dichotomy_preserved
+
+
+def test_paper_stability_notion_contradicts_the_dichotomy(jelly):
+    """iE at alpha = 1e-3, dt = 0.1: rho <= 1 (the paper's 'stable') but the dichotomy is lost."""
+    rep = analyse(jelly, 0.1, IE, {"alpha": 1e-3})
+    assert rep.spectral_radius == pytest.approx(1 / abs(1 - gamma(1e-3) * 0.1), rel=1e-12)
+    assert rep.spectral_radius_le_1 and not rep.dichotomy_preserved
+
+
+@pytest.mark.parametrize("alpha,dt", [(1e-3, 0.1), (5e-4, 0.05), (2e-3, 0.1)])
+def test_ie_blow_up_is_never_a_success(jelly, alpha, dt):
+    r = solve_indirect(jelly, dt, IE, {"alpha": alpha})
+    assert not r.success and r.status is Status.UNSTABLE
+    # the exact discrete solution is dominated by the lost mode, |v| ~ (gamma dt - 1)^N
+    assert gamma(alpha) * dt > 2
+
+
+@pytest.mark.parametrize("tau", TAUS)
+@pytest.mark.parametrize("dt", [0.02, 0.1, 0.2])
+def test_theoretical_onset_equals_closed_forms(jelly, tau, dt):
+    th = theoretical_onset(jelly, dt, tau)
+    assert th.kind == "crossing"
+    # the eigenvalue through 0 is computed to eps * |M| with |M| ~ 1/eps_alpha: about 1e-8 relative
+    assert th.alpha == pytest.approx(alpha_threshold(tau, dt), rel=1e-7)
+    thd = theoretical_onset(jelly, dt, scheme_for("direct", tau))
+    ref = direct_alpha_threshold(tau, dt)
+    if ref is None:
+        assert thd.alpha is None and thd.kind == "never"
+    else:
+        assert thd.kind == "crossing" and thd.alpha == pytest.approx(ref, rel=1e-7)
+
+
+def test_theoretical_onset_always_and_bad_input(jelly):
+    assert theoretical_onset(jelly, 1.0, IE).kind == "always"  # b dt >= m: every alpha oscillates
+    assert alpha_threshold(0.0, 1.0) is None
+    with pytest.raises(ValueError, match="alpha_range"):
+        theoretical_onset(jelly, 0.1, IE, alpha_range=(1.0, 1e-3))
+    with pytest.raises(ValueError, match="method"):
+        scheme_for("shooting", 0.5)
+
+
+# ---------------------------------------------------------------------- nonlinear
+EPS = 0.3
+
+
+def nonlinear_problem():
+    x, u, alpha, T = ca.SX.sym("x"), ca.SX.sym("u"), ca.SX.sym("alpha"), ca.SX.sym("T")
+    return Problem.define(
+        name="sine",
+        states=x,
+        controls=u,
+        parameters=[(alpha, 1e-2, "control weight", True), (T, 1.0, "horizon", True)],
+        dynamics=-x + EPS * ca.sin(x) + u,
+        running_cost=0.5 * (x - 1.0) ** 2 + 0.5 * alpha * u**2,
+        initial_state=0.0,
+    )
+
+
+def hand_K(x, lam, alpha):
+    """Linearised continuous Euler-Lagrange matrix of `nonlinear_problem`, derived by hand."""
+    fx = -1 + EPS * np.cos(x)
+    hxx = 1 - EPS * lam * np.sin(x)
+    return np.array([[fx, -1 / alpha], [-hxx, -fx]])
+
+
+@pytest.fixture(scope="module")
+def sine():
+    return nonlinear_problem()
+
+
+@pytest.mark.parametrize("scheme", [MP, IE, Scheme(0.25), Scheme(0.25, 0.75)])
+def test_linearised_matrices_against_hand_derivation(sine, scheme):
+    r = solve_indirect(sine, 0.05, scheme, {"alpha": 0.05})
+    assert r.success, r.message
+    M, m, singular = linearised_transfer_matrices(sine, r)
+    assert not singular.any()
+    tx, tl, h = scheme.tau_x, scheme.tau_lam, r.dt
+    for n in range(r.N):
+        xm = tx * r.x[n, 0] + (1 - tx) * r.x[n + 1, 0]
+        lm = tl * r.lam[n, 0] + (1 - tl) * r.lam[n + 1, 0]
+        K = hand_K(xm, lm, 0.05)
+        # (dz_n - dz_{n-1})/h = K (Tx dz_{n-1} + (I - Tx) dz_n), Tx = diag(tx, tl)
+        Tw = np.diag([tx, tl])
+        ref = np.linalg.solve(np.eye(2) - h * K @ (np.eye(2) - Tw), np.eye(2) + h * K @ Tw)
+        assert rel(M[n], ref) < 1e-10
+    z = np.column_stack([r.x[:, 0], r.lam[:, 0]])
+    assert np.allclose(m, z[1:] - np.einsum("nij,nj->ni", M, z[:-1]), atol=1e-12)
+    step = analyse_result(sine, r)
+    assert step.all_dichotomy_preserved
+
+
+def test_nonlinear_dichotomy_flag(sine):
+    """iE on the nonlinear problem: lost where gamma_n dt > 2 at every step, flagged as UNSTABLE."""
+    alpha, dt = 1e-3, 0.1
+    r = solve_indirect(sine, dt, IE, {"alpha": alpha}, continuation=None)
+    assert r.status is Status.UNSTABLE and not r.success, r.message
+    assert "steps lose the dichotomy" in r.message
+    ok = solve_indirect(sine, dt, MP, {"alpha": alpha})
+    assert ok.success, ok.message
+    # on the iE solution itself, step n is judged at node n: gamma_n = sqrt of K's positive eigenvalue
+    step = analyse_result(sine, r)
+    g = np.array([max(np.linalg.eigvals(hand_K(r.x[n + 1, 0], r.lam[n + 1, 0], alpha)).real) for n in range(r.N)])
+    assert np.array_equal(step.dichotomy_preserved, g * dt <= 2)
+    assert not step.all_dichotomy_preserved
+    small = solve_indirect(sine, 0.05, IE, {"alpha": 1e-2})
+    assert small.success, small.message  # gamma dt ~ 0.5
