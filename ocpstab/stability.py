@@ -48,7 +48,7 @@ import numpy as np
 from .errors import InputError
 from .problem import Problem, check_dt
 from .result import Result, Status
-from .scheme import Scheme, as_scheme
+from .scheme import Scheme, as_scheme, tau_point
 
 __all__ = [
     "StabilityReport",
@@ -116,43 +116,71 @@ def _cached(problem: Problem, key: tuple, build):
     return value
 
 
-def _step_jacobian(problem: Problem) -> ca.Function:
-    """(z_prev, z_next, u, dt, tau, tau_lam, p) -> (∂r/∂z_prev, [∂r/∂z_next ∂r/∂u], r)."""
+def _ham_jacobian(problem: Problem) -> ca.Function:
+    """(x, u, lam, p) -> blocks of the linearised continuous Euler–Lagrange equations."""
+    x, u, p = problem.x, problem.u, problem.p
+    lam = ca.SX.sym("lam", problem.nx)
+    f, hx, hu, _ = problem.functions["ham"](x, u, lam, p)
+    blocks = [ca.densify(ca.jacobian(e, v)) for e in (f, hx, hu) for v in (x, u, lam)]
+    return ca.Function("ham_jacobian", [x, u, lam, p], blocks)
+
+
+def _linearisation(problem: Problem) -> ca.Function:
+    """One step's Jacobians and the continuous blocks at its τ-point, as one flat output.
+
+    ``[z_prev; z_next; u; dt; tau; tau_lam; p] -> [vec ∂r/∂z_prev; vec [∂r/∂z_next ∂r/∂u]; r;
+    vec f_x; vec f_u; vec f_λ; vec Hx_x; …; vec Hu_λ]`` (column-major): one input and one
+    output, because CasADi's per-argument call overhead dominates these tiny evaluations.
+    """
 
     def build() -> ca.Function:
         from .indirect import step_residual
 
         F = step_residual(problem)
         zp, zn, u, dt, tx, tl, p = F.sx_in()
+        nx = problem.nx
         r = F(zp, zn, u, dt, tx, tl, p)
-        return ca.Function(
-            "step_jacobian",
-            [zp, zn, u, dt, tx, tl, p],
-            [ca.densify(ca.jacobian(r, zp)), ca.densify(ca.jacobian(r, ca.vertcat(zn, u))), r],
-            ["z_prev", "z_next", "u", "dt", "tau", "tau_lam", "p"],
-            ["A", "B", "r"],
-        )
+        A = ca.densify(ca.jacobian(r, zp))
+        B = ca.densify(ca.jacobian(r, ca.vertcat(zn, u)))
+        xm = tau_point(zp[:nx], zn[:nx], tx)
+        lm = tau_point(zp[nx:], zn[nx:], tl)
+        blocks = _ham_jacobian(problem)(xm, u, lm, p)
+        out = ca.vertcat(ca.vec(A), ca.vec(B), r, *[ca.vec(blk) for blk in blocks])
+        return ca.Function("linearisation", [ca.vertcat(zp, zn, u, dt, tx, tl, p)], [out])
 
-    return _cached(problem, ("step_jacobian",), build)
-
-
-def _ham_jacobian(problem: Problem) -> ca.Function:
-    """(x, u, lam, p) -> blocks of the linearised continuous Euler–Lagrange equations."""
-
-    def build() -> ca.Function:
-        x, u, p = problem.x, problem.u, problem.p
-        lam = ca.SX.sym("lam", problem.nx)
-        f, hx, hu, _ = problem.functions["ham"](x, u, lam, p)
-        blocks = [ca.densify(ca.jacobian(e, v)) for e in (f, hx, hu) for v in (x, u, lam)]
-        names = [f"{e}_{v}" for e in ("f", "Hx", "Hu") for v in ("x", "u", "lam")]
-        return ca.Function("ham_jacobian", [x, u, lam, p], blocks, ["x", "u", "lam", "p"], names)
-
-    return _cached(problem, ("ham_jacobian",), build)
+    return _cached(problem, ("linearisation",), build)
 
 
-def _mapped(problem: Problem, which: str, N: int) -> ca.Function:
-    base = _step_jacobian if which == "step" else _ham_jacobian
-    return _cached(problem, (which, N), lambda: base(problem).map(N))
+def _mapped(problem: Problem, N: int) -> ca.Function:
+    return _cached(problem, ("linearisation", N), lambda: _linearisation(problem).map(N))
+
+
+def _unpack(flat: np.ndarray, nx: int, nu: int, *, blocks_only: bool = False) -> Any:
+    """Split rows of flat outputs (K, L) into A (K, k, 2nx), B (K, k, k), r (K, k) and the 9 blocks."""
+    k, nz = 2 * nx + nu, 2 * nx
+    shapes = [(rows, cols) for rows in (nx, nx, nu) for cols in (nx, nu, nx)]
+    if not blocks_only:
+        shapes = [(k, nz), (k, k), (k, 1), *shapes]
+    out, start = [], 0
+    for rows, cols in shapes:
+        stop = start + rows * cols
+        out.append(flat[:, start:stop].reshape(-1, cols, rows).transpose(0, 2, 1))
+        start = stop
+    if blocks_only:
+        return out
+    return out[0], out[1], out[2][:, :, 0], out[3:]
+
+
+def _evaluate(problem: Problem, zp, zn, u, dt, scheme: Scheme, p, N: int | None = None):
+    """Evaluate the linearisation at one point (N None) or mapped over N steps (columns)."""
+    common = np.concatenate([[dt, scheme.tau_x, scheme.tau_lam], p])
+    if N is None:
+        arg = np.concatenate([zp, zn, u, common])
+        flat = np.array(_linearisation(problem)(arg)).T
+    else:
+        arg = np.vstack([zp, zn, u, np.repeat(common[:, None], N, axis=1)])
+        flat = np.array(_mapped(problem, N)(arg)).T
+    return _unpack(flat, problem.nx, problem.nu)
 
 
 # ---------------------------------------------------------------------- matrices
@@ -230,10 +258,8 @@ def transfer_matrix(
     dt = check_dt(dt)
     p = problem.parameter_vector(problem.values(params))
     nx, nu = problem.nx, problem.nu
-    A, B, r = _step_jacobian(problem)(
-        np.zeros(2 * nx), np.zeros(2 * nx), np.zeros(nu), dt, scheme.tau_x, scheme.tau_lam, p
-    )
-    M, m, sing = _eliminate(np.array(A)[None], np.array(B)[None], np.array(r).reshape(1, -1), 2 * nx)
+    A, B, r, _ = _evaluate(problem, np.zeros(2 * nx), np.zeros(2 * nx), np.zeros(nu), dt, scheme, p)
+    M, m, sing = _eliminate(A, B, r, 2 * nx)
     return TransferMatrix(M[0], m[0], bool(sing[0]))
 
 
@@ -255,25 +281,20 @@ def linearised_transfer_matrices(problem: Problem, result: Result) -> tuple[np.n
         m_n = z_n − M_n z_{n−1}, so that z_n ≈ M_n z_{n−1} + m_n near the solution.
     singular : ndarray of bool, shape (N,)
     """
+    M, m, sing, _ = _linearise(problem, result)
+    return M, m, sing
+
+
+def _linearise(problem: Problem, result: Result) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One mapped evaluation over the N steps: M_n, m_n, singular_n and K_n at the τ-points."""
     x, lam, u = _trajectory(problem, result)
     N, nx = u.shape[0], problem.nx
     z = np.hstack([x, lam])
     p = problem.parameter_vector(result.params)
-    A, B, _ = _mapped(problem, "step", N)(
-        z[:-1].T, z[1:].T, u.T, result.dt, result.scheme.tau_x, result.scheme.tau_lam, p
-    )
-    A = _unmap(A, N)
-    B = _unmap(B, N)
+    A, B, _, blocks = _evaluate(problem, z[:-1].T, z[1:].T, u.T, result.dt, result.scheme, p, N)
     M, _, sing = _eliminate(A, B, np.zeros((N, 2 * nx + problem.nu)), 2 * nx)
     m = z[1:] - np.einsum("nij,nj->ni", M, z[:-1])
-    return M, m, sing
-
-
-def _unmap(out: ca.DM, N: int) -> np.ndarray:
-    """A mapped output (rows, N·cols) as an array (N, rows, cols)."""
-    a = np.array(out)
-    rows, cols = a.shape[0], a.shape[1] // N
-    return a.reshape(rows, N, cols).transpose(1, 0, 2)
+    return M, m, sing, _continuous_from_blocks(blocks)
 
 
 def _trajectory(problem: Problem, result: Result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -331,20 +352,9 @@ def hamiltonian_matrix(
     x = np.asarray(at.get("x", np.zeros(problem.nx)), dtype=float).ravel()
     u = np.asarray(at.get("u", np.zeros(problem.nu)), dtype=float).ravel()
     lam = np.asarray(at.get("lam", np.zeros(problem.nx)), dtype=float).ravel()
-    blocks = [np.array(b)[None] for b in _ham_jacobian(problem)(x, u, lam, p)]
+    z = np.concatenate([x, lam])
+    _, _, _, blocks = _evaluate(problem, z, z, u, 1.0, Scheme(0.5), p)
     return _continuous_from_blocks(blocks)[0]
-
-
-def _hamiltonian_matrices(problem: Problem, result: Result) -> np.ndarray:
-    """K at every step's τ-point (x_{n−τ}, u_n, λ_{n−τ_λ}), shape (N, 2nx, 2nx)."""
-    x, lam, u = _trajectory(problem, result)
-    N = u.shape[0]
-    tx, tl = result.scheme.tau_x, result.scheme.tau_lam
-    xm = tx * x[:-1] + (1 - tx) * x[1:]
-    lm = tl * lam[:-1] + (1 - tl) * lam[1:]
-    p = problem.parameter_vector(result.params)
-    blocks = [_unmap(b, N) for b in _mapped(problem, "ham", N)(xm.T, u.T, lm.T, p)]
-    return _continuous_from_blocks(blocks)
 
 
 # ---------------------------------------------------------------------- classification
@@ -545,8 +555,18 @@ def analyse(
     """
     scheme = as_scheme(scheme)
     values = problem.values(params)
-    tm = transfer_matrix(problem, dt, scheme, values)
-    K = hamiltonian_matrix(problem, values)
+    if not problem.is_linear_quadratic:
+        raise InputError(
+            f"model '{problem.name}' is not linear-quadratic: analyse a computed solution with analyse_result"
+        )
+    nx, nu = problem.nx, problem.nu
+    zero = np.zeros(2 * nx)
+    A, B, r, blocks = _evaluate(
+        problem, zero, zero, np.zeros(nu), check_dt(dt), scheme, problem.parameter_vector(values)
+    )
+    M, m, sing = _eliminate(A, B, r, 2 * nx)
+    tm = TransferMatrix(M[0], m[0], bool(sing[0]))
+    K = _continuous_from_blocks(blocks)[0]
     d = _sorted_discrete(_eigvals(tm.M[None])[0])
     c = _sorted_continuous(np.linalg.eigvals(K) if np.all(np.isfinite(K)) else np.full(len(d), np.nan + 0j))
     cl = classify(d, c, dt, growth_tol=growth_tol, angle_tol=angle_tol)
@@ -681,8 +701,7 @@ def analyse_result(
     continuous matrix K is evaluated at the step's τ-point.  This is the frozen
     coefficient analysis: each step is judged as if its linearisation held everywhere.
     """
-    M, _, _ = linearised_transfer_matrices(problem, result)
-    K = _hamiltonian_matrices(problem, result)
+    M, _, _, K = _linearise(problem, result)
     d = _eigvals(M)
     c = _eigvals(K)
     N = M.shape[0]
@@ -742,9 +761,9 @@ def dichotomy_warning(problem: Problem, result: Result) -> str | None:
     converge is not linearised (its iterate is not a solution) and keeps its status.
     """
     if problem.is_linear_quadratic:
-        rep = analyse(problem, result.dt, result.scheme, result.params)
-        if rep.dichotomy_preserved:
+        if _lq_dichotomy_preserved(problem, result.dt, result.scheme, result.params):
             return None
+        rep = analyse(problem, result.dt, result.scheme, result.params)
         eig = ", ".join(_fmt(v) for v in rep.eigenvalues)
         return (
             f"Transfer matrix at this point: {rep.n_growing} eigenvalue(s) with |mu| > 1 (eigenvalues {eig}) "
@@ -766,6 +785,28 @@ def dichotomy_warning(problem: Problem, result: Result) -> str | None:
         f"step {k + 1}: {step.n_growing[k]} discrete |mu| > 1 against {step.n_growing_continuous[k]} "
         "continuous Re > 0)."
     )
+
+
+def _lq_dichotomy_preserved(problem: Problem, dt: float, scheme: Scheme, values: Mapping[str, float]) -> bool:
+    """The lean test of :func:`dichotomy_warning` (called on every solve): counts only."""
+    nx, nu = problem.nx, problem.nu
+    k, nz = 2 * nx + nu, 2 * nx
+    arg = np.zeros(2 * nz + nu + 3 + problem.p.numel())
+    arg[2 * nz + nu :] = np.concatenate([[dt, scheme.tau_x, scheme.tau_lam], problem.parameter_vector(values)])
+    flat = _linearisation(problem)(arg).full().ravel()
+    A = flat[: k * nz].reshape(nz, k).T
+    B = flat[k * nz : k * nz + k * k].reshape(k, k).T
+    blocks = _unpack(flat[None, k * nz + k * k + k :], nx, nu, blocks_only=True)
+    try:
+        M = np.linalg.solve(B, -A)[:nz]
+        K = _continuous_from_blocks(blocks)[0]
+    except np.linalg.LinAlgError:
+        return True  # cannot be judged: a pole of the step, or a singular H_uu
+    if not (np.all(np.isfinite(M)) and np.all(np.isfinite(K))):
+        return True
+    with np.errstate(divide="ignore"):
+        n_grow = int(np.sum(np.log(np.abs(np.linalg.eigvals(M))) > GROWTH_TOL))
+    return n_grow == int(np.sum(np.linalg.eigvals(K).real * dt > GROWTH_TOL))
 
 
 def _fmt(v: complex) -> str:

@@ -255,3 +255,32 @@ def test_nonlinear_dichotomy_flag(sine):
     assert not step.all_dichotomy_preserved
     small = solve_indirect(sine, 0.05, IE, {"alpha": 1e-2})
     assert small.success, small.message  # gamma dt ~ 0.5
+
+
+def test_ie_blow_up_is_the_discrete_problem_not_the_solver():
+    """alpha = 5e-4, dt = 0.05 (gamma dt = 2.24): the exact discrete solution itself is ~1e19 (the issue's |v|)."""
+    alpha, dt, N = 5e-4, 0.05, 200
+    # Eq. 19 assembled by hand: unknowns (v_1..v_N, lam_0..lam_{N-1}) with v_0 = 0 and lam_N = 0
+    n = 2 * N
+    J, g = np.zeros((n, n)), np.zeros(n)
+    iv = lambda k: k - 1  # noqa: E731  v_k, k = 1..N
+    il = lambda k: N + k  # noqa: E731  lam_k, k = 0..N-1
+    for k in range(1, N + 1):
+        row = 2 * (k - 1)
+        # (lam_k - lam_{k-1})/dt - lam_k + v_k - vt = 0
+        if k < N:
+            J[row, il(k)] += 1 / dt - 1
+        J[row, il(k - 1)] -= 1 / dt
+        J[row, iv(k)] += 1
+        g[row] = 20.0
+        # (v_k - v_{k-1})/dt + v_k + lam_k/alpha + a = 0 (u_k = -lam_k/alpha)
+        J[row + 1, iv(k)] += 1 / dt + 1
+        if k > 1:
+            J[row + 1, iv(k - 1)] -= 1 / dt
+        if k < N:
+            J[row + 1, il(k)] += 1 / alpha
+        g[row + 1] = -1.0
+    w = np.linalg.solve(J, g)
+    assert np.abs(J @ w - g).max() < 1e-14 * np.abs(J).max() * np.abs(w).max()  # backward stable
+    assert np.abs(w[:N]).max() > 1e18  # the lost mode: |v| ~ (gamma dt - 1)^N ~ 1e19
+    assert np.linalg.cond(J) > 1e16
