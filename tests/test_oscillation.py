@@ -126,3 +126,10 @@ def test_onset_bad_input(jelly):
         observed_onset(jelly, 0.1, method="shooting")
     with pytest.raises(ValueError, match="dt"):
         observed_onset(jelly, 0.3)
+
+
+@pytest.mark.parametrize("method,theory", [("indirect", alpha_threshold), ("direct", direct_alpha_threshold)])
+def test_quarter_tau_onset_within_5_percent(jelly, method, theory):
+    o = observed_onset(jelly, 0.2, method=method, scheme=0.25)
+    ref = theory(0.25, 0.2)
+    assert 0.95 * ref <= o.observed_alpha <= ref * (1 + 1e-6)
