@@ -281,12 +281,12 @@ def linearised_transfer_matrices(problem: Problem, result: Result) -> tuple[np.n
         m_n = z_n − M_n z_{n−1}, so that z_n ≈ M_n z_{n−1} + m_n near the solution.
     singular : ndarray of bool, shape (N,)
     """
-    M, m, sing, _ = _linearise(problem, result)
+    M, m, sing, _, _ = _linearise(problem, result)
     return M, m, sing
 
 
-def _linearise(problem: Problem, result: Result) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """One mapped evaluation over the N steps: M_n, m_n, singular_n and K_n at the τ-points."""
+def _linearise(problem: Problem, result: Result) -> tuple[np.ndarray, ...]:
+    """One mapped evaluation over the N steps: M_n, m_n, singular_n, K_n at the τ-points, eig(M_n)."""
     x, lam, u = _trajectory(problem, result)
     N, nx = u.shape[0], problem.nx
     z = np.hstack([x, lam])
@@ -294,7 +294,7 @@ def _linearise(problem: Problem, result: Result) -> tuple[np.ndarray, np.ndarray
     A, B, _, blocks = _evaluate(problem, z[:-1].T, z[1:].T, u.T, result.dt, result.scheme, p, N)
     M, _, sing = _eliminate(A, B, np.zeros((N, 2 * nx + problem.nu)), 2 * nx)
     m = z[1:] - np.einsum("nij,nj->ni", M, z[:-1])
-    return M, m, sing, _continuous_from_blocks(blocks)
+    return M, m, sing, _continuous_from_blocks(blocks), _step_eigenvalues(A, B, 2 * nx)
 
 
 def _trajectory(problem: Problem, result: Result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -364,6 +364,33 @@ def _eigvals(M: np.ndarray) -> np.ndarray:
     ok = np.all(np.isfinite(M), axis=(1, 2))
     if np.any(ok):
         out[ok] = np.linalg.eigvals(M[ok])
+    return out
+
+
+def _step_eigenvalues(A: np.ndarray, B: np.ndarray, nz: int) -> np.ndarray:
+    """Eigenvalues of the stacked one-step maps, each row by decreasing modulus, accurate at both ends.
+
+    The forward map M (from [∂r/∂z_n ∂r/∂u]) gives the eigenvalues of modulus ≥ 1 to
+    full relative accuracy but the small ones only to eps·‖M‖, which near a pole of
+    the step (‖M‖ → ∞) decides their sign wrongly; those are taken as reciprocals of
+    the backward map M⁻¹ (from [∂r/∂z_{n−1} ∂r/∂u]), where they are large.
+    """
+    zeros = np.zeros(A.shape[:2])
+    fwd, _, _ = _eliminate(A, B, zeros, nz)
+    bwd, _, _ = _eliminate(B[:, :, :nz], np.concatenate([A, B[:, :, nz:]], axis=2), zeros, nz)
+    d_f = _eigvals(fwd)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d_b = 1.0 / _eigvals(bwd)
+    out = np.empty_like(d_f)
+    for k in range(d_f.shape[0]):  # numpy loop over small matrices
+        f, b = _sorted_discrete(d_f[k]), _sorted_discrete(np.nan_to_num(d_b[k], nan=0.0))
+        if not np.all(np.isfinite(fwd[k])):
+            out[k] = b
+        elif not np.all(np.isfinite(bwd[k])):
+            out[k] = f
+        else:
+            big = np.abs(f) >= 1.0
+            out[k] = np.where(big, f, b)
     return out
 
 
@@ -567,7 +594,7 @@ def analyse(
     M, m, sing = _eliminate(A, B, r, 2 * nx)
     tm = TransferMatrix(M[0], m[0], bool(sing[0]))
     K = _continuous_from_blocks(blocks)[0]
-    d = _sorted_discrete(_eigvals(tm.M[None])[0])
+    d = _step_eigenvalues(A, B, 2 * nx)[0]
     c = _sorted_continuous(np.linalg.eigvals(K) if np.all(np.isfinite(K)) else np.full(len(d), np.nan + 0j))
     cl = classify(d, c, dt, growth_tol=growth_tol, angle_tol=angle_tol)
     rho = float(np.max(np.abs(d)))
@@ -701,8 +728,7 @@ def analyse_result(
     continuous matrix K is evaluated at the step's τ-point.  This is the frozen
     coefficient analysis: each step is judged as if its linearisation held everywhere.
     """
-    M, _, _, K = _linearise(problem, result)
-    d = _eigvals(M)
+    M, _, _, K, d = _linearise(problem, result)
     c = _eigvals(K)
     N = M.shape[0]
     osc = np.zeros(N, dtype=bool)

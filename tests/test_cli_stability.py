@@ -25,7 +25,7 @@ def test_stability_mp(capsys):
     assert all(im == 0 for _, im in data["eigenvalues"])
     assert data["spectral_radius"] == pytest.approx(max(eq15_eigenvalues(0.1, 1e-2)), rel=1e-10)
     assert data["oscillatory"] is False and data["dichotomy_preserved"] is True
-    assert data["alpha_threshold"] == pytest.approx(alpha_threshold(0.5, 0.1), rel=1e-7)
+    assert data["alpha_threshold"] == pytest.approx(alpha_threshold(0.5, 0.1), rel=1e-10)
     g = gamma(1e-2)
     assert sorted(re for re, _ in data["continuous_eigenvalues"]) == pytest.approx([-g, g], rel=1e-12)
 
@@ -35,7 +35,7 @@ def test_stability_ie_lost_dichotomy(capsys):
     assert status == 0
     assert data["dichotomy_preserved"] is False and data["spectral_radius_le_1"] is True
     assert data["oscillatory"] is True and data["n_growing"] == 0 and data["n_growing_continuous"] == 1
-    assert data["alpha_threshold"] == pytest.approx(1.0101010101e-2, rel=1e-7)
+    assert data["alpha_threshold"] == pytest.approx(1.0101010101e-2, rel=1e-10)
 
 
 def test_stability_direct_ie_has_no_threshold(capsys):
@@ -51,7 +51,7 @@ def test_onset_indirect_and_direct(capsys, tmp_path):
     assert main(["onset", "jellyfish", "--method", "indirect", "--tau", "0.5", "--dt", "0.1", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
     th = alpha_threshold(0.5, 0.1)
-    assert data["theory_alpha"] == pytest.approx(th, rel=1e-7)
+    assert data["theory_alpha"] == pytest.approx(th, rel=1e-10)
     assert 0.95 * th <= data["observed_alpha"] <= th
     lo, hi = data["bracket"]
     assert lo <= data["observed_alpha"] <= hi

@@ -83,7 +83,7 @@ DTS = [0.02, 0.05, 0.1, 0.2]
 def test_indirect_onset_within_5_percent(jelly, tau, dt):
     o = observed_onset(jelly, dt, method="indirect", scheme=tau)
     theory = alpha_threshold(tau, dt)
-    assert o.theory_alpha == pytest.approx(theory, rel=1e-7)
+    assert o.theory_alpha == pytest.approx(theory, rel=1e-10)
     assert o.observed_alpha is not None
     assert 0.95 * theory <= o.observed_alpha <= theory * (1 + 1e-6)
     lo, hi = o.bracket
@@ -95,7 +95,7 @@ def test_direct_mp_onset_within_5_percent(jelly, dt):
     o = observed_onset(jelly, dt, method="direct", scheme=MP)
     theory = direct_alpha_threshold(0.5, dt)
     assert theory == pytest.approx(alpha_threshold(0.5, dt), rel=1e-14)
-    assert o.theory_alpha == pytest.approx(theory, rel=1e-7)
+    assert o.theory_alpha == pytest.approx(theory, rel=1e-10)
     assert 0.95 * theory <= o.observed_alpha <= theory * (1 + 1e-6)
 
 

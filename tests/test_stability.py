@@ -47,6 +47,12 @@ def rel(a, b):
     return float(np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b))))
 
 
+def relative(a, b):
+    """Purely relative difference (small eigenvalues included)."""
+    a, b = np.asarray(a, dtype=complex), np.asarray(b, dtype=complex)
+    return float(np.max(np.abs(a - b) / np.abs(b)))
+
+
 def by_value(z):
     return np.sort_complex(np.asarray(z, dtype=complex))
 
@@ -62,7 +68,7 @@ def test_numeric_matrix_and_eigenvalues_equal_closed_forms(jelly, tau):
             M_ref, m_ref = reference_matrix(tau, tau, dt, alpha)
             assert rel(tm.M, M_ref) < 1e-10 and rel(tm.m, m_ref) < 1e-10
             rep = analyse(jelly, dt, tau, {"alpha": alpha})
-            assert rel(by_value(rep.eigenvalues), by_value(indirect_eigenvalues(tau, dt, alpha))) < 1e-10
+            assert relative(by_value(rep.eigenvalues), by_value(indirect_eigenvalues(tau, dt, alpha))) < 1e-10
             assert rep.spectral_radius == pytest.approx(max(abs(e) for e in indirect_eigenvalues(tau, dt, alpha)))
             # the direct transcription's pairing (tau, 1 - tau)
             pairing = scheme_for("direct", tau)
@@ -70,9 +76,9 @@ def test_numeric_matrix_and_eigenvalues_equal_closed_forms(jelly, tau):
             M_ref, m_ref = reference_matrix(tau, 1 - tau, dt, alpha)
             assert rel(tm.M, M_ref) < 1e-10 and rel(tm.m, m_ref) < 1e-10
             rep = analyse(jelly, dt, pairing, {"alpha": alpha})
-            assert rel(by_value(rep.eigenvalues), by_value(direct_eigenvalues(tau, dt, alpha))) < 1e-10
-            # symplectic: a reciprocal pair (the small one is computed to eps * |M|), real, dichotomy preserved
-            assert abs(rep.eigenvalues[0] * rep.eigenvalues[1] - 1) < 1e-12 * max(1.0, abs(rep.eigenvalues[0]))
+            assert relative(by_value(rep.eigenvalues), by_value(direct_eigenvalues(tau, dt, alpha))) < 1e-10
+            # symplectic: a reciprocal pair, always real, dichotomy always preserved
+            assert abs(rep.eigenvalues[0] * rep.eigenvalues[1] - 1) < 1e-10
             assert np.all(rep.eigenvalues.imag == 0) and rep.dichotomy_preserved
 
 
@@ -171,14 +177,13 @@ def test_ie_blow_up_is_never_a_success(jelly, alpha, dt):
 def test_theoretical_onset_equals_closed_forms(jelly, tau, dt):
     th = theoretical_onset(jelly, dt, tau)
     assert th.kind == "crossing"
-    # the eigenvalue through 0 is computed to eps * |M| with |M| ~ 1/eps_alpha: about 1e-8 relative
-    assert th.alpha == pytest.approx(alpha_threshold(tau, dt), rel=1e-7)
+    assert th.alpha == pytest.approx(alpha_threshold(tau, dt), rel=1e-10)
     thd = theoretical_onset(jelly, dt, scheme_for("direct", tau))
     ref = direct_alpha_threshold(tau, dt)
     if ref is None:
         assert thd.alpha is None and thd.kind == "never"
     else:
-        assert thd.kind == "crossing" and thd.alpha == pytest.approx(ref, rel=1e-7)
+        assert thd.kind == "crossing" and thd.alpha == pytest.approx(ref, rel=1e-10)
 
 
 def test_theoretical_onset_always_and_bad_input(jelly):
