@@ -16,8 +16,9 @@ partitioned pairing Scheme(τ, 1 − τ): its optimality conditions are exactly 
 
 Two notions of stability are reported:
 
-* ``spectral_radius_le_1``: ρ(M) ≤ 1, the paper's (initial-value) notion.  It can never
-  hold for a Hamiltonian system with a growing mode, so it is reported but not used.
+* ``spectral_radius_le_1``: ρ(M) ≤ 1, the paper's (initial-value) notion.  When the
+  continuous system has a growing mode it holds only if the discretisation has lost that
+  mode (indirect iE on the jellyfish with γΔt > 2), so it is reported but not used.
 * ``dichotomy_preserved``: the number of discrete eigenvalues with |μ| > 1 equals the
   number of eigenvalues of the continuous Hamiltonian matrix with Re > 0.  For a
   two-point boundary-value problem this split of growing and decaying modes is what
@@ -51,12 +52,14 @@ from .result import Result, Status
 from .scheme import Scheme, as_scheme, tau_point
 
 __all__ = [
+    "Classification",
     "StabilityReport",
     "StepwiseStability",
     "TheoreticalOnset",
     "TransferMatrix",
     "analyse",
     "analyse_result",
+    "check_alpha_range",
     "classify",
     "dichotomy_warning",
     "flag_unstable",
