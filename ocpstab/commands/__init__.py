@@ -6,7 +6,7 @@ Each module has ``register(subparsers)``, which adds its parser and sets
 
 from __future__ import annotations
 
-from . import models, phase, reproduce, solve
+from . import models, onset, phase, reproduce, solve, stability
 
 #: The registered command modules, in the order ``ocpstab --help`` lists them.
-COMMANDS = [solve, models, phase, reproduce]
+COMMANDS = [solve, stability, onset, phase, models, reproduce]
