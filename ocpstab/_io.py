@@ -13,7 +13,7 @@ from typing import Any
 from .errors import InputError
 from .result import jsonable
 
-__all__ = ["atomic_write", "ensure_writable_dir", "save_figure", "write_json", "write_text"]
+__all__ = ["atomic_write", "check_output", "ensure_writable_dir", "save_figure", "write_json", "write_text"]
 
 
 def atomic_write(path: str | os.PathLike, writer: Callable[[str], None]) -> Path:
@@ -23,10 +23,8 @@ def atomic_write(path: str | os.PathLike, writer: Callable[[str], None]) -> Path
     writers that infer a format from it (matplotlib) work.  On any error the
     temporary file is removed and the target is left untouched.
     """
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"cannot write `{target}`: folder `{folder}` does not exist")
+    target = check_output(path)
+    folder = target.parent
     fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix or ".tmp", dir=folder)
     os.close(fd)
     try:
@@ -39,6 +37,43 @@ def atomic_write(path: str | os.PathLike, writer: Callable[[str], None]) -> Path
     return target
 
 
+def check_output(path: str | os.PathLike, argument: str | None = None, *, figure: bool = False) -> Path:
+    """Check, before any work, that a file can be written at `path`.
+
+    The folder must exist (it is not created) and `path` must not be a folder; for a
+    figure the suffix must name a format matplotlib writes.  Nothing is written.
+
+    Raises
+    ------
+    InputError
+        Naming `argument` (e.g. ``--json``) and the path.
+    """
+    target = Path(path)
+    name = f"`{argument}` " if argument else ""
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.exists():
+        raise InputError(f"{name}cannot write `{target}`: folder `{folder}` does not exist")
+    if not folder.is_dir():
+        raise InputError(f"{name}cannot write `{target}`: `{folder}` is not a folder")
+    if target.is_dir():
+        raise InputError(f"{name}cannot write `{target}`: it is a folder; give a file name")
+    if figure:
+        formats = _figure_formats()
+        suffix = target.suffix.lower().lstrip(".")
+        if suffix not in formats:
+            raise InputError(
+                f"{name}`{target}`: the suffix must name a figure format ({', '.join(sorted(formats))}), "
+                f"got {target.suffix or 'none'!r}"
+            )
+    return target
+
+
+def _figure_formats() -> set[str]:
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return set(FigureCanvasBase.get_supported_filetypes())
+
+
 def write_text(path: str | os.PathLike, text: str) -> Path:
     """Write `text` atomically."""
 
@@ -48,8 +83,8 @@ def write_text(path: str | os.PathLike, text: str) -> Path:
 
     try:
         return atomic_write(path, _w)
-    except PermissionError as exc:
-        raise InputError(f"cannot write `{path}`: {exc.strerror}") from None
+    except OSError as exc:
+        raise InputError(f"cannot write `{path}`: {exc.strerror or exc}") from None
 
 
 def write_json(path: str | os.PathLike, obj: Any) -> Path | None:
@@ -64,10 +99,11 @@ def write_json(path: str | os.PathLike, obj: Any) -> Path | None:
 
 def save_figure(fig: Any, path: str | os.PathLike, **kwargs: Any) -> Path:
     """Save a matplotlib figure atomically; the format follows the suffix."""
+    check_output(path, figure=True)
     try:
         return atomic_write(path, lambda tmp: fig.savefig(tmp, **kwargs))
-    except PermissionError as exc:
-        raise InputError(f"cannot write `{path}`: {exc.strerror}") from None
+    except OSError as exc:
+        raise InputError(f"cannot write `{path}`: {exc.strerror or exc}") from None
 
 
 def ensure_writable_dir(path: str | os.PathLike, argument: str = "--out") -> Path:

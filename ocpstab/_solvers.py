@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -57,5 +58,17 @@ def make_rootfinder(name: str, residual: ca.Function, options: Mapping[str, Any]
     try:
         return ca.rootfinder("indirect", plugin, residual, opts)
     except RuntimeError as exc:
-        first = str(exc).strip().splitlines()[-1] if str(exc).strip() else "rejected"
-        raise InputError(f"`solver_options` rejected by CasADi's {plugin}: {first}") from None
+        raise InputError(f"`solver_options` rejected by CasADi's {plugin}: {casadi_reason(str(exc))}") from None
+
+
+def casadi_reason(text: str) -> str:
+    """The telling line of a CasADi exception text (which ends in hints and search paths)."""
+    lib = re.search(r"libcasadi_(\w+?)_(\w+)\.so", text)
+    if lib:
+        return f"unknown {lib.group(1)} plugin {lib.group(2)!r} (not in this CasADi build)"
+    for pattern in (r"Unknown option: [^\n]+", r"Illegal type for [^\n]+", r"[^\n]*\bfailed:[^\n]*\n[^\n]+"):
+        hit = re.search(pattern, text)
+        if hit:
+            return " ".join(hit.group(0).split())
+    lines = [ln.strip() for ln in text.strip().splitlines() if ln.strip()]
+    return lines[0] if lines else "rejected"

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 import threading
 import time
 from collections.abc import Mapping, Sequence
@@ -155,6 +156,8 @@ def transcribe_indirect(
     """
     if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or N < 1:
         raise InputError(f"`N` must be an integer ≥ 1, got {N!r}")
+    if solver_options is not None and not isinstance(solver_options, Mapping):
+        raise InputError(f"`solver_options` must be a mapping of option names to values, got {solver_options!r}")
     N = int(N)
     key = (id(problem), N, solver, json.dumps(solver_options or {}, sort_keys=True, default=str))
     with _CACHE_LOCK:
@@ -204,11 +207,28 @@ def _guess_vector(tr: IndirectTranscription, guess: Any) -> np.ndarray:
         missing = {"x", "lam", "u"} - set(guess)
         if missing:
             raise InputError(f"`guess` mapping lacks keys {sorted(missing)}; it needs x, lam and u")
-        return tr.pack(guess["x"], guess["lam"], guess["u"])
-    arr = np.asarray(guess, dtype=float).ravel()
+        try:
+            return _finite_guess(tr.pack(guess["x"], guess["lam"], guess["u"]))
+        except (TypeError, ValueError) as exc:
+            if isinstance(exc, InputError):
+                raise
+            raise InputError(f"`guess` x, lam and u must be arrays of numbers: {exc}") from None
+    try:
+        arr = np.asarray(guess, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InputError(
+            f"`guess` must be a Result, a mapping with x, lam and u, or a vector of {tr.size} numbers, "
+            f"got {type(guess).__name__}"
+        ) from None
     if arr.size != tr.size:
         raise InputError(f"`guess` vector must have {tr.size} entries for N = {tr.N}, got {arr.size}")
-    return arr
+    return _finite_guess(arr)
+
+
+def _finite_guess(w: np.ndarray) -> np.ndarray:
+    if not np.all(np.isfinite(w)):
+        raise InputError(f"`guess` must be finite; it has {int(np.sum(~np.isfinite(w)))} NaN or infinite entries")
+    return w
 
 
 @dataclass(frozen=True)
@@ -259,9 +279,14 @@ def _continuation_path(alpha: float, path: Sequence[float] | str | None) -> list
         start = max(1.0, 100.0 * alpha)
         k = max(1, math.ceil(2 * math.log10(start / alpha)))
         return [float(v) for v in np.geomspace(start, alpha, k + 1)[:-1]]
-    values = [float(v) for v in path]
+    if not isinstance(path, Sequence) and not isinstance(path, np.ndarray):
+        raise InputError(f"`continuation` must be 'auto', None or a sequence of alpha values, got {path!r}")
+    try:
+        values = [float(v) for v in path]
+    except (TypeError, ValueError):
+        raise InputError(f"`continuation` must be a sequence of numbers (alpha values), got {path!r}") from None
     if not values or any(not math.isfinite(v) or v <= 0 for v in values):
-        raise InputError("`continuation` values of alpha must be positive and finite")
+        raise InputError(f"`continuation` values of alpha must be positive and finite, got {path!r}")
     return [v for v in values if v != alpha]
 
 
@@ -313,6 +338,11 @@ def solve_indirect(
     values = problem.values(params)
     N = problem.steps(values, dt)
     dt = float(dt)
+    if isinstance(tol, bool) or not isinstance(tol, numbers.Real) or not (0.0 < float(tol) < math.inf):
+        raise InputError(f"`tol` must be a positive finite number, got {tol!r}")
+    if solver_options is not None and not isinstance(solver_options, Mapping):
+        raise InputError(f"`solver_options` must be a mapping of option names to values, got {solver_options!r}")
+    _continuation_path(values["alpha"], continuation)  # validate before any work
     built_before = (id(problem), N, solver, json.dumps(solver_options or {}, sort_keys=True, default=str)) in _CACHE
     tr = transcribe_indirect(problem, N, solver=solver, solver_options=solver_options)
     build_s = 0.0 if built_before else tr.build_s
@@ -324,7 +354,7 @@ def solve_indirect(
     final = attempts[-1]
     # Newton is exact in one step on a linear-quadratic problem: continuation cannot help.
     if not _accepted(final, tol) and continuation is not None and not tr.problem.is_linear_quadratic:
-        path = _continuation_path(alpha, continuation) + [alpha]
+        path = [*_continuation_path(alpha, continuation), alpha]
         w = w0
         prev_alpha = None
         queue = list(path)

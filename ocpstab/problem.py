@@ -7,6 +7,7 @@ ocpstab reads it and never changes it.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -16,7 +17,10 @@ import numpy as np
 
 from .errors import InputError, ModelError
 
-__all__ = ["Parameter", "Problem", "quadratic_cost"]
+__all__ = ["MAX_STEPS", "Parameter", "Problem", "quadratic_cost"]
+
+#: Largest number of steps N = T/Δt a transcription accepts.
+MAX_STEPS = 10_000_000
 
 #: Signature of a closed-form solution: ``exact(t, values) -> {"x", "u", "lam"}``,
 #: each an array of shape ``(len(t), n)``.
@@ -46,7 +50,7 @@ class Parameter:
 
     def check(self, value: object, model: str) -> float:
         """Validate one value of this parameter and return it as a float."""
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise InputError(f"parameter `{self.name}` of model '{model}' must be a real number, got {value!r}")
         v = float(value)
         if not math.isfinite(v):
@@ -209,9 +213,13 @@ class Problem:
         """
         if not isinstance(name, str) or not name:
             raise ModelError(f"`name` must be a non-empty string, got {name!r}")
+        if not isinstance(description, str):
+            raise ModelError(f"`description` must be a string, got {type(description).__name__}")
+        if exact is not None and not callable(exact):
+            raise ModelError(f"`exact` must be a function exact(t, values) -> {{x, u, lam}} or None, got {exact!r}")
         x = _column_of_symbols(states, "states")
         u = _column_of_symbols(controls, "controls")
-        nx, nu = x.numel(), u.numel()
+        nx = x.numel()
 
         symbols: list[ca.SX] = []
         params: list[Parameter] = []
@@ -238,7 +246,7 @@ class Problem:
                     f"`parameters[{i}]` must be a tuple (casadi.SX.sym symbol, default[, description"
                     f"[, positive]]), got {entry!r}"
                 )
-            par.check(par.default, name)
+            _check_default(par, name)
             symbols.append(sym)
             params.append(par)
 
@@ -254,13 +262,15 @@ class Problem:
         else:
             if horizon is None:
                 raise ModelError("`horizon` (final time T > 0) is required when no parameter 'T' is declared")
+            if isinstance(horizon, bool) or not isinstance(horizon, numbers.Real):
+                raise ModelError(f"`horizon` must be a number T > 0, got {horizon!r}")
             symbols.append(ca.SX.sym("T"))
             params.append(Parameter("T", float(horizon), "final time (horizon)", positive=True))
         for par in params:
             if par.name in ("alpha", "T") and not par.positive:
                 params[params.index(par)] = Parameter(par.name, par.default, par.description, True)
         for par in params:
-            par.check(par.default, name)
+            _check_default(par, name)
         p = ca.vertcat(*symbols)
         state_names = tuple(str(s) for s in ca.vertsplit(x))
         control_names = tuple(str(s) for s in ca.vertsplit(u))
@@ -282,6 +292,10 @@ class Problem:
         _check_free(x0, [p], "initial_state", "the declared parameters")
         if not (ca.depends_on(f, u) or ca.depends_on(L, u)):
             raise ModelError("the controls enter neither `dynamics` nor `running_cost`")
+        p_default = [q.default for q in params]
+        x0_default = np.asarray(ca.Function("x0", [p], [x0])(p_default), dtype=float).ravel()
+        if not np.all(np.isfinite(x0_default)):
+            raise ModelError(f"`initial_state` must be finite at the default parameters, got {x0_default.tolist()}")
 
         xu = ca.vertcat(x, u)
         linear_quadratic = bool(
@@ -360,6 +374,11 @@ class Problem:
         """
         out = self.defaults
         known = {q.name: q for q in self.parameters}
+        if overrides is not None and not isinstance(overrides, Mapping):
+            raise InputError(
+                f"`params` must be a mapping of parameter names to numbers, e.g. {{'alpha': 0.01}}, "
+                f"got {type(overrides).__name__}"
+            )
         for key, value in (overrides or {}).items():
             if key not in known:
                 raise InputError(
@@ -378,12 +397,17 @@ class Problem:
         Raises
         ------
         InputError
-            If Δt is not a positive finite number or does not divide T (to 1e-9 relative).
+            If Δt is not a positive finite number, does not divide T (to 1e-9
+            relative), or gives more than :data:`MAX_STEPS` steps.
         """
         dt = check_dt(dt)
         T = float(values["T"])
         ratio = T / dt
-        N = int(round(ratio))
+        if not ratio <= MAX_STEPS + 0.5:  # also catches an overflow to inf
+            raise InputError(
+                f"`dt` = {dt:g} gives T/dt = {ratio:.6g} steps for T = {T:g}; at most {MAX_STEPS:.0e} are supported"
+            )
+        N = round(ratio)
         if N < 1 or abs(ratio - N) > 1e-9 * max(1.0, ratio):
             raise InputError(
                 f"`dt` = {dt:g} must divide the horizon T = {T:g} into an integer number of steps (T/dt = {ratio:.12g})"
@@ -391,9 +415,16 @@ class Problem:
         return N
 
 
+def _check_default(par: Parameter, model: str) -> None:
+    try:
+        par.check(par.default, model)
+    except InputError as exc:
+        raise ModelError(f"default of {exc}") from None
+
+
 def check_dt(dt: object) -> float:
     """Validate a time step Δt > 0 and return it as a float."""
-    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)):
+    if isinstance(dt, bool) or not isinstance(dt, numbers.Real):
         raise InputError(f"`dt` must be a positive number, got {dt!r}")
     value = float(dt)
     if not math.isfinite(value) or value <= 0.0:

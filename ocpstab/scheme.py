@@ -13,6 +13,7 @@ partitioned scheme (τ, 1 - τ) (see :mod:`ocpstab.direct`).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 from .errors import InputError
@@ -23,7 +24,7 @@ _NAMES = {0.0: "iE", 0.5: "MP", 1.0: "eE"}
 
 
 def _check_tau(value: object, argument: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InputError(f"`{argument}` must be a number in [0, 1], got {value!r}")
     tau = float(value)
     if not math.isfinite(tau) or not 0.0 <= tau <= 1.0:

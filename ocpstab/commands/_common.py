@@ -6,13 +6,23 @@ import argparse
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
+from .._io import check_output
 from ..errors import InputError
 from ..models import load_model
 from ..problem import Problem
 from ..scheme import Scheme, as_scheme
 
-__all__ = ["Point", "add_model_argument", "add_point_arguments", "finite_float", "parse_sets", "resolve_point"]
+__all__ = [
+    "Point",
+    "add_model_argument",
+    "add_point_arguments",
+    "check_outputs",
+    "finite_float",
+    "parse_sets",
+    "resolve_point",
+]
 
 
 def finite_float(text: str) -> float:
@@ -97,3 +107,15 @@ def resolve_point(args: argparse.Namespace) -> Point:
     if dt is not None:
         problem.steps(values, dt)
     return Point(problem, values, scheme, dt)
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Check ``--json`` and ``--plot`` before any work, so a bad path costs no solve and writes nothing."""
+    json_path = getattr(args, "json", None)
+    plot_path = getattr(args, "plot", None)
+    if json_path and json_path != "-":
+        check_output(json_path, "--json")
+    if plot_path:
+        check_output(plot_path, "--plot", figure=True)
+    if json_path and plot_path and json_path != "-" and Path(json_path).resolve() == Path(plot_path).resolve():
+        raise InputError(f"`--json` and `--plot` name the same file {json_path!r}")

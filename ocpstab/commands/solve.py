@@ -10,7 +10,7 @@ import numpy as np
 from .._io import save_figure, write_json
 from ..problem import Problem
 from ..result import Result
-from ._common import add_model_argument, add_point_arguments, resolve_point
+from ._common import add_model_argument, add_point_arguments, check_outputs, resolve_point
 
 METHODS = ("indirect",)
 
@@ -53,6 +53,7 @@ def result_payload(result: Result, problem: Problem) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     point = resolve_point(args)
+    check_outputs(args)
     result = solve_point(args.method, point.problem, point.dt, point.scheme, point.values, args.solver)
     if args.json:
         write_json(args.json, result_payload(result, point.problem))

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
+import inspect
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from ..errors import ModelError
@@ -16,7 +18,12 @@ __all__ = ["MODELS", "jellyfish", "jellyfish_exact", "load_model"]
 #: Factories of the built-in models, by the name the command line uses.
 MODELS: dict[str, Callable[[], Problem]] = {"jellyfish": jellyfish}
 
-_LOADED: dict[str, Problem] = {}
+# Loaded problems are cached so that repeated loads give the same object (the
+# transcription caches are keyed on it).  Files are keyed on their resolved path,
+# modification time and size, so an edited file is loaded afresh.
+_LOADED: dict[object, Problem] = {}
+
+_FORM = "path/to/file.py:NAME"
 
 
 def load_model(spec: str | Problem) -> Problem:
@@ -29,64 +36,127 @@ def load_model(spec: str | Problem) -> Problem:
         in that file is a :class:`~ocpstab.Problem` or a function of no arguments
         returning one.  A Problem is returned as it is.
 
+    Returns
+    -------
+    Problem
+        The same object for repeated calls with the same name, or with the same
+        unchanged file.
+
     Raises
     ------
     ModelError
-        For an unknown name, a missing file, a file that fails to import, a missing
-        NAME, or a NAME that is not a problem.
+        For an unknown name, a missing file, a file that fails to import (syntax
+        error or exception), a missing NAME, or a NAME that is not a problem.  The
+        message names the file and NAME.
+
+    Notes
+    -----
+    The file is imported as a module of its own with its folder on ``sys.path``
+    during the import, so it may import helper modules that sit beside it.
     """
     if isinstance(spec, Problem):
         return spec
-    if not isinstance(spec, str) or not spec:
-        raise ModelError(f"`model` must be a model name or 'file.py:NAME', got {spec!r}")
-    if spec in _LOADED:
-        return _LOADED[spec]
+    if not isinstance(spec, str) or not spec.strip():
+        raise ModelError(f"`model` must be a built-in model name or '{_FORM}', got {spec!r}")
     if spec in MODELS:
-        problem = MODELS[spec]()
-    elif ":" in spec or spec.endswith(".py"):
-        problem = _from_file(spec)
-    else:
-        raise ModelError(
-            f"unknown model {spec!r}; built-in models: {', '.join(sorted(MODELS))}, or give path/to/file.py:NAME"
-        )
-    _LOADED[spec] = problem
-    return problem
+        if spec not in _LOADED:
+            _LOADED[spec] = MODELS[spec]()
+        return _LOADED[spec]
+    if ":" in spec or spec.endswith(".py"):
+        return _from_file(spec)
+    raise ModelError(f"unknown model {spec!r}; built-in models: {', '.join(sorted(MODELS))}, or give {_FORM}")
+
+
+@contextlib.contextmanager
+def _folder_on_path(folder: Path) -> Iterator[None]:
+    entry = str(folder)
+    sys.path.insert(0, entry)
+    try:
+        yield
+    finally:
+        with contextlib.suppress(ValueError):
+            sys.path.remove(entry)
 
 
 def _from_file(spec: str) -> Problem:
     path_text, sep, name = spec.rpartition(":")
-    if not sep or not name or not path_text:
-        raise ModelError(f"model file must be given as path/to/file.py:NAME, got {spec!r}")
-    path = Path(path_text)
+    if not sep:
+        raise ModelError(
+            f"model file must be given as {_FORM} (NAME: the problem or the function making it), got {spec!r}"
+        )
+    if not path_text or not name.strip():
+        raise ModelError(
+            f"model file must be given as {_FORM}, got {spec!r}: the {'path' if not path_text else 'NAME'} is empty"
+        )
+    name = name.strip()
+    if not name.isidentifier():
+        raise ModelError(f"NAME in model {spec!r} must be a Python identifier, got {name!r}")
+    path = Path(path_text).expanduser()
+    where = f"model file {str(path)!r}"
+    if not path.exists():
+        raise ModelError(f"{where} does not exist")
     if not path.is_file():
-        raise ModelError(f"model file {str(path)!r} does not exist")
-    module_name = f"ocpstab_user_model_{abs(hash(str(path.resolve())))}"
+        raise ModelError(f"{where} is not a file")
+    resolved = path.resolve()
+    stat = resolved.stat()
+    key = (str(resolved), stat.st_mtime_ns, stat.st_size, name)
+    if key in _LOADED:
+        return _LOADED[key]
+    module_name = f"ocpstab_user_model_{abs(hash(key[:3]))}"
+    loader_spec = importlib.util.spec_from_file_location(module_name, resolved)
+    if loader_spec is None or loader_spec.loader is None:
+        raise ModelError(f"{where} cannot be imported as Python (is it a .py file?)")
+    module = importlib.util.module_from_spec(loader_spec)
+    sys.modules[module_name] = module
     try:
-        loader_spec = importlib.util.spec_from_file_location(module_name, path)
-        if loader_spec is None or loader_spec.loader is None:
-            raise ModelError(f"model file {str(path)!r} cannot be imported as Python")
-        module = importlib.util.module_from_spec(loader_spec)
-        sys.modules[module_name] = module
-        loader_spec.loader.exec_module(module)
+        with _folder_on_path(resolved.parent):
+            loader_spec.loader.exec_module(module)
     except SyntaxError as exc:
-        raise ModelError(f"model file {str(path)!r} has a syntax error at line {exc.lineno}: {exc.msg}") from None
-    except ModelError:
-        raise
-    except Exception as exc:  # the user's module raised while importing
-        raise ModelError(f"model file {str(path)!r} raised {type(exc).__name__} on import: {exc}") from None
+        sys.modules.pop(module_name, None)
+        raise ModelError(f"{where} has a syntax error at line {exc.lineno}: {exc.msg}") from None
+    except (Exception, SystemExit) as exc:  # the user's module raised while importing
+        sys.modules.pop(module_name, None)
+        raise ModelError(f"{where} raised {type(exc).__name__} on import: {exc}") from None
     if not hasattr(module, name):
-        raise ModelError(f"model file {str(path)!r} has no attribute {name!r}")
-    obj = getattr(module, name)
+        found = sorted(
+            k
+            for k, v in vars(module).items()
+            if not k.startswith("_") and (isinstance(v, Problem) or inspect.isfunction(v))
+        )
+        hint = f"; it defines {', '.join(found)}" if found else ""
+        raise ModelError(f"{where} has no attribute {name!r}{hint}")
+    problem = _as_problem(getattr(module, name), name, where)
+    _LOADED[key] = problem
+    return problem
+
+
+def _describe(obj: object) -> str:
+    kind = type(obj)
+    return kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__qualname__}"
+
+
+def _as_problem(obj: object, name: str, where: str) -> Problem:
     if isinstance(obj, Problem):
         return obj
-    if callable(obj):
-        try:
-            made = obj()
-        except ModelError:
-            raise
-        except Exception as exc:
-            raise ModelError(f"{name}() in {str(path)!r} raised {type(exc).__name__}: {exc}") from None
-        if isinstance(made, Problem):
-            return made
-        raise ModelError(f"{name}() in {str(path)!r} must return an ocpstab.Problem, got {type(made).__name__}")
-    raise ModelError(f"{name!r} in {str(path)!r} must be an ocpstab.Problem or a function returning one")
+    if not callable(obj):
+        raise ModelError(
+            f"{name!r} in {where} must be an ocpstab.Problem or a function returning one, got {_describe(obj)}"
+        )
+    try:
+        inspect.signature(obj).bind()
+    except TypeError:
+        raise ModelError(f"{name}() in {where} must be callable without arguments") from None
+    except ValueError:  # no signature available (a builtin): just call it
+        pass
+    try:
+        made = obj()
+    except ModelError as exc:
+        raise ModelError(f"{name}() in {where}: {exc}") from None
+    except Exception as exc:
+        raise ModelError(f"{name}() in {where} raised {type(exc).__name__}: {exc}") from None
+    if isinstance(made, Problem):
+        return made
+    hint = ""
+    if type(made).__name__ == "Problem":
+        hint = " (a Problem of another ocpstab installation: import ocpstab from the same environment)"
+    raise ModelError(f"{name}() in {where} must return an ocpstab.Problem, got {_describe(made)}{hint}")
