@@ -45,7 +45,8 @@ def main() -> None:
             r = ocpstab.solve_indirect(problem, dt, scheme, {"alpha": alpha})
             ev, eu, el = errors(r, problem)
             print(
-                f"{scheme.name:>6} {alpha:8.2e} {r.success!s:>7} {ev:9.2e} {eu:9.2e} {el:9.2e} {reversals(r.x[:, 0]):9d}"
+                f"{scheme.name:>6} {alpha:8.2e} {r.success!s:>7} {ev:9.2e} {eu:9.2e} {el:9.2e} "
+                f"{reversals(r.x[:, 0]):9d}"
             )
             ax.plot(r.t, r.x[:, 0], ".-", ms=3, lw=1, label=f"α = {alpha:.3g}")
             tt = np.linspace(0, r.t[-1], 500)
