@@ -21,6 +21,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  states {', '.join(problem.state_names)}; controls {', '.join(problem.control_names)}")
         width = max(len(q.name) for q in problem.parameters)
         for q in problem.parameters:
-            print(f"  {q.name:<{width}}  default {q.default:<8g} {q.description}")
+            must = " (must be > 0)" if q.positive else ""
+            print(f"  {q.name:<{width}}  default {q.default:<8g} {q.description}{must}")
         print()
     return 0

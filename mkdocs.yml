@@ -1,0 +1,78 @@
+site_name: ocpstab
+site_description: Numerical stability of discretised optimal control problems, on CasADi
+repo_name: ocpstab
+docs_dir: docs
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - def_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.arithmatex:
+      generic: true
+  - pymdownx.details
+  - pymdownx.highlight
+  - pymdownx.superfences
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: ["."]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            members_order: source
+            heading_level: 2
+
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - Theory: theory.md
+  - User guide:
+      - Your own model: guide/own-models.md
+      - Indirect versus direct: guide/comparison.md
+      - Sweeps and Dask: guide/sweeps.md
+      - Examples: guide/examples.md
+  - Command line: cli.md
+  - API reference:
+      - Overview: api/index.md
+      - ocpstab.problem: api/problem.md
+      - ocpstab.scheme: api/scheme.md
+      - ocpstab.indirect: api/indirect.md
+      - ocpstab.result: api/result.md
+      - ocpstab.models: api/models.md
+      - ocpstab.errors: api/errors.md
+      # When they land, add one page each (a file docs/api/NAME.md holding `::: ocpstab.NAME`):
+      # - ocpstab.direct: api/direct.md
+      # - ocpstab.compare: api/compare.md
+      # - ocpstab.stability: api/stability.md
+      # - ocpstab.oscillation: api/oscillation.md
+      # - ocpstab.sweep: api/sweep.md
+      # - ocpstab.models.pendulum: api/pendulum.md
+  - Paper reproduction: reproduction.md
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
