@@ -74,7 +74,10 @@ def main() -> None:
         f"same from the command line: ocpstab solve {MODEL} --method indirect --tau 0.5 --alpha 1e-2 "
         "--dt 0.05 --set k=16"
     )
-    save(plot_solutions(results, title="damped oscillator (user model), α = 1e-2, Δt = 0.05"), "user_model.png")
+    save(
+        plot_solutions(results, problem=problem, title="damped oscillator (user model), α = 1e-2, Δt = 0.05"),
+        "user_model.png",
+    )
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ from .result import Result
 __all__ = ["plot_solutions"]
 
 
-def plot_solutions(results: Sequence[Result], *, exact: bool = True, title: str | None = None):
+def plot_solutions(results: Sequence[Result], *, exact: bool = True, title: str | None = None, problem=None):
     """States, controls and costates of one or more results over time.
 
     Parameters
@@ -25,13 +25,17 @@ def plot_solutions(results: Sequence[Result], *, exact: bool = True, title: str 
     exact : bool
         Draw the model's closed form, where it has one, as dots.
     title : str, optional
+    problem : Problem, optional
+        The problem solved: its state and control names label the axes and its
+        closed form (if any) is drawn.  Without it a built-in model is looked up by
+        the result's model name.
     """
     first = results[0]
     nx, nu = first.x.shape[1], first.u.shape[1]
     rows = nx + nu + nx
     fig, axes = plt.subplots(rows, 1, figsize=(7, 1.9 * rows + 0.6), sharex=True, squeeze=False)
     axes = axes[:, 0]
-    from .models import load_model
+    from .models import MODELS, load_model
 
     for r in results:
         label = f"{r.method} {r.scheme.name}"
@@ -41,11 +45,8 @@ def plot_solutions(results: Sequence[Result], *, exact: bool = True, title: str 
             axes[nx + j].step(r.t_u, r.u[:, j], where="mid", lw=1, label=label)
         for i in range(nx):
             axes[nx + nu + i].plot(r.t_lam, r.lam[:, i], ".-", ms=3, lw=1, label=label)
-    problem = None
-    try:
-        problem = load_model(first.model) if first.model else None
-    except Exception:  # a user's model is not re-loadable by name
-        problem = None
+    if problem is None and first.model in MODELS:
+        problem = load_model(first.model)
     if exact and problem is not None and problem.exact is not None:
         tt = np.linspace(first.t[0], first.t[-1], 600)
         ex = problem.exact(tt, first.params)
@@ -55,7 +56,11 @@ def plot_solutions(results: Sequence[Result], *, exact: bool = True, title: str 
             axes[nx + j].plot(tt, ex["u"][:, j], "k:", lw=1.2, label="closed form")
         for i in range(nx):
             axes[nx + nu + i].plot(tt, ex["lam"][:, i], "k:", lw=1.2, label="closed form")
-    names = [f"x[{i}]" for i in range(nx)] + [f"u[{j}]" for j in range(nu)] + [f"λ[{i}]" for i in range(nx)]
+    if problem is not None and problem.nx == nx and problem.nu == nu:
+        xs, us = list(problem.state_names), list(problem.control_names)
+    else:
+        xs, us = [f"x[{i}]" for i in range(nx)], [f"u[{j}]" for j in range(nu)]
+    names = xs + us + [f"λ[{n}]" for n in xs]
     for ax, name in zip(axes, names):
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)

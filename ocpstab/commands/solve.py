@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from ..plots import plot_solutions
 
-        save_figure(plot_solutions([result]), args.plot, dpi=120)
+        save_figure(plot_solutions([result], problem=point.problem), args.plot, dpi=120)
     if not args.json:
         print(
             f"{result.model} {result.method} {result.scheme.name} alpha={result.alpha:g} dt={result.dt:g}: "
