@@ -98,6 +98,13 @@ def _column_of_symbols(value: object, argument: str) -> ca.SX:
 def _expression(value: object, argument: str, shape: tuple[int, int]) -> ca.SX:
     if isinstance(value, ca.MX):
         raise ModelError(f"`{argument}` must be a casadi.SX expression, got casadi.MX")
+    if isinstance(value, (list, tuple)) and any(isinstance(v, ca.SX) for v in value):
+        if any(isinstance(v, ca.MX) for v in value):
+            raise ModelError(f"`{argument}` must be made of casadi.SX expressions, got casadi.MX")
+        try:  # a list of scalar expressions, e.g. [v, -k * x + u]: stack it as a column
+            value = ca.vertcat(*[v if isinstance(v, ca.SX) else ca.SX(float(v)) for v in value])
+        except (TypeError, ValueError, RuntimeError):
+            raise ModelError(f"`{argument}` must be a list of scalar expressions or numbers") from None
     try:
         expr = value if isinstance(value, ca.SX) else ca.SX(np.asarray(value, dtype=float))
     except (TypeError, ValueError, NotImplementedError):

@@ -8,6 +8,7 @@ error, no traceback, and no output file written or changed.  A solver that fails
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
@@ -114,6 +115,10 @@ def test_bad_definition(case):
 def test_valid_definition_is_accepted():
     problem = Problem.define(**_oscillator())
     assert problem.nx == 2 and problem.nu == 1 and problem.is_linear_quadratic
+    listed = Problem.define(**_oscillator(dynamics=lambda s: [s["x"][1], -s["k"] * s["x"][0] + s["u"]]))
+    assert ca.is_equal(ca.simplify(listed.f - problem.f), ca.SX.zeros(2, 1))  # a list of expressions is a column
+    with pytest.raises(ModelError, match="`dynamics` must be a list of scalar expressions"):
+        Problem.define(**_oscillator(dynamics=lambda s: [s["x"][1], "fast"]))
 
 
 # ---------------------------------------------------------------------- solve arguments
@@ -510,3 +515,99 @@ def test_subprocess_failed_solve_still_writes_strict_json(tmp_path):
     assert "Traceback" not in proc.stderr
     payload = json.loads((tmp_path / "r.json").read_text())
     assert payload["success"] is False and payload["status"] != "success"
+
+
+# ---------------------------------------------------------------------- commands of issues 3 and 4
+# These run when the commands land (skipped until then); their options are fixed by the issues.
+def _has_command(name: str) -> bool:
+    from ocpstab.commands import COMMANDS
+
+    return any(module.__name__.rsplit(".", 1)[-1] == name for module in COMMANDS)
+
+
+PHASE = ["phase", "jellyfish", "--method", "indirect", "--tau", "0.5"]
+PHASE_CASES = {
+    "alpha LO >= HI": (["--alpha", "1e-1:1e-4:5", "--dt", "0.1:0.2:2"], "alpha"),
+    "alpha N < 2": (["--alpha", "1e-4:1e-1:1", "--dt", "0.1:0.2:2"], "alpha"),
+    "alpha without N": (["--alpha", "1e-4:1e-1", "--dt", "0.1:0.2:2"], "alpha"),
+    "alpha not numbers": (["--alpha", "a:b:3", "--dt", "0.1:0.2:2"], "alpha"),
+    "alpha NaN": (["--alpha", "nan:1e-1:3", "--dt", "0.1:0.2:2"], "alpha"),
+    "alpha negative": (["--alpha", "-1:1e-1:3", "--dt", "0.1:0.2:2"], "alpha"),
+    "dt LO >= HI": (["--alpha", "1e-4:1e-1:3", "--dt", "0.2:0.1:2"], "dt"),
+    "dt N fractional": (["--alpha", "1e-4:1e-1:3", "--dt", "0.1:0.2:2.5"], "dt"),
+    "jobs zero": (["--alpha", "1e-4:1e-1:3", "--dt", "0.1:0.2:2", "--jobs", "0"], "jobs"),
+    "unknown method": (["--alpha", "1e-4:1e-1:3", "--dt", "0.1:0.2:2", "--method", "indirect,shooting"], "method"),
+    "tau out of range": (["--alpha", "1e-4:1e-1:3", "--dt", "0.1:0.2:2", "--tau", "0.5,2"], "tau"),
+}
+
+
+@pytest.mark.skipif(not _has_command("phase"), reason="`ocpstab phase` is not there yet (issue 4)")
+@pytest.mark.parametrize("case", PHASE_CASES, ids=list(PHASE_CASES))
+def test_bad_phase_range(tmp_path, capsys, case):
+    extra, argument = PHASE_CASES[case]
+    out = tmp_path / "phase"
+    assert main([*PHASE, *extra, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("ocpstab: error: ") and argument in err
+    assert not (out / "phase.csv").exists()
+
+
+@pytest.mark.skipif(not _has_command("phase"), reason="`ocpstab phase` is not there yet (issue 4)")
+def test_phase_unreachable_scheduler_is_named(tmp_path):
+    proc = _run(
+        *PHASE, "--alpha", "1e-4:1e-1:3", "--dt", "0.1:0.2:2", "--out", "p", "--scheduler", "tcp://127.0.0.1:9",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 2 and "tcp://127.0.0.1:9" in proc.stderr and "Traceback" not in proc.stderr
+
+
+ONSET_CASES = {
+    "range LO >= HI": ["--alpha-range", "1e-1:1e-4"],
+    "range one number": ["--alpha-range", "1e-4"],
+    "range not numbers": ["--alpha-range", "small:large"],
+    "range infinite": ["--alpha-range", "1e-4:inf"],
+}
+
+
+@pytest.mark.skipif(not _has_command("onset"), reason="`ocpstab onset` is not there yet (issue 4)")
+@pytest.mark.parametrize("case", ONSET_CASES, ids=list(ONSET_CASES))
+def test_bad_onset_range(tmp_path, capsys, case):
+    argv = ["onset", "jellyfish", "--method", "indirect", "--tau", "0.5", "--dt", "0.1", *ONSET_CASES[case]]
+    assert main([*argv, "--json", str(tmp_path / "o.json")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "alpha-range" in err
+    assert not (tmp_path / "o.json").exists()
+
+
+COMMON_CASES = [c for c in CLI_CASES if c not in ("unknown method", "unknown solver")]
+
+
+@pytest.mark.parametrize("command", ["compare", "stability"])
+@pytest.mark.parametrize("case", COMMON_CASES, ids=COMMON_CASES)
+def test_common_bad_input_of_planned_commands(tmp_path, capsys, command, case):
+    if not _has_command(command):
+        pytest.skip(f"`ocpstab {command}` is not there yet (issues 3 and 4)")
+    extra, expected = CLI_CASES[case]
+    if command == "stability" and "--plot" in extra:
+        pytest.skip("stability has no --plot")
+    (tmp_path / "file.txt").write_text("a regular file\n")
+    argv = [command, *JELLY, *_replace(extra, tmp_path)]
+    if command == "stability" and "--json" not in extra:
+        argv += ["--json", str(tmp_path / "s.json")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("ocpstab: error: ")
+    assert expected in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ocpstab.direct") is None, reason="ocpstab.direct is not there yet")
+def test_direct_failure_is_a_status(jelly):
+    # Spelling of the options as issue 3 is expected to take them (Ipopt options with the "ipopt." prefix):
+    # adjust to ocpstab.direct.solve_direct when it lands.
+    from ocpstab.direct import solve_direct
+
+    r = solve_direct(jelly, 0.1, MP, {"alpha": 1e-2}, solver_options={"ipopt.max_iter": 0})
+    assert r.success is False and r.status is not Status.SUCCESS and r.message
+    with pytest.raises(InputError):
+        solve_direct(jelly, 0.1, MP, {"alpha": 1e-2}, solver_options={"ipopt.no_such_option": 1})
