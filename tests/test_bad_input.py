@@ -116,7 +116,8 @@ def test_valid_definition_is_accepted():
     problem = Problem.define(**_oscillator())
     assert problem.nx == 2 and problem.nu == 1 and problem.is_linear_quadratic
     listed = Problem.define(**_oscillator(dynamics=lambda s: [s["x"][1], -s["k"] * s["x"][0] + s["u"]]))
-    assert ca.is_equal(ca.simplify(listed.f - problem.f), ca.SX.zeros(2, 1))  # a list of expressions is a column
+    point = ([0.3, -0.7], [1.1], [0.1, 2.0, 1.0])  # a list of expressions is stacked as a column
+    assert np.allclose(np.asarray(listed.functions["f"](*point)), [[-0.7], [1.1 - 2.0 * 0.3]])
     with pytest.raises(ModelError, match="`dynamics` must be a list of scalar expressions"):
         Problem.define(**_oscillator(dynamics=lambda s: [s["x"][1], "fast"]))
 
