@@ -47,3 +47,30 @@ def test_every_page_is_in_the_nav():
     nav = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
     pages = sorted(p.relative_to(ROOT / "docs").as_posix() for p in (ROOT / "docs").rglob("*.md"))
     assert pages and all(page in nav for page in pages), pages
+
+
+def test_cli_reference_names_every_command_option_and_json_key():
+    """docs/cli.md documents every registered command, each of its options, and every JSON key of a solve."""
+    import argparse
+
+    from ocpstab import MP, solve_indirect
+    from ocpstab.cli import build_parser
+    from ocpstab.commands.solve import result_payload
+    from ocpstab.models import jellyfish
+
+    text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    missing = []
+    for name, command in sub.choices.items():
+        if f"## `ocpstab {name}`" not in text:
+            missing.append(f"section for `ocpstab {name}`")
+        for action in command._actions:
+            for option in action.option_strings:
+                if option.startswith("--") and option != "--help" and f"`{option}" not in text:
+                    missing.append(f"{name} {option}")
+    problem = jellyfish()
+    payload = result_payload(solve_indirect(problem, 0.5, MP), problem)
+    keys = set(payload) | {f"{k}" for k in payload["timing"]} | set(payload["stats"])
+    missing += [f"JSON key {k}" for k in sorted(keys) if f"`{k}`" not in text]
+    assert not missing, missing

@@ -82,3 +82,29 @@ def test_indirect_solve_succeeds_with_small_residual_or_reports_failure(case):
         assert numpy_residual(r, A, B, c, R, Q, xt, P, x0, alpha) <= 1e-7 * scale
     else:
         assert r.status is not Status.SUCCESS and r.message
+
+
+# ---------------------------------------------------------------------- the command line never tracebacks
+texts = st.one_of(
+    st.text(max_size=12),
+    st.sampled_from(["0", "1", "0.5", "-0", "1e-400", "1e400", "nan", "-inf", "MP", "ie", " 0.25 ", "0x1p-1", "½"]),
+)
+set_items = st.tuples(st.sampled_from(["m", "b", "a", "vo", "vt", "mass", "", "m=1", " b "]), texts).map("=".join)
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture]
+)
+@given(tau=texts, alpha=texts, sets=st.lists(st.one_of(set_items, texts), max_size=2))
+def test_command_line_answers_any_text_without_a_traceback(capsys, tau, alpha, sets):
+    from ocpstab.cli import main
+
+    argv = ["solve", "jellyfish", "--tau", tau, "--alpha", alpha, "--dt", "0.5"]
+    for item in sets:
+        argv += ["--set", item]
+    status = main(argv)
+    err = capsys.readouterr().err
+    assert status in (0, 1, 2)
+    assert "internal error" not in err and "Traceback" not in err
+    if status == 2:
+        assert err.count("\n") == 1 and err.startswith("ocpstab: error: ")
