@@ -146,16 +146,31 @@ def _solve(method: str, problem: Problem, dt: float, scheme: Scheme, values: Map
 
 
 def classify(method: str, problem: Problem, result: Result) -> dict[str, Any]:
-    """The per-point record: observed oscillation, theory (transfer matrix), classes."""
-    from .oscillation import oscillation_index
-    from .stability import analyse_result
+    """The per-point record: observed oscillation, theory (transfer matrix), classes.
 
-    finite = bool(np.all(np.isfinite(result.x)) and np.all(np.isfinite(result.u)))
-    index = float(oscillation_index(result)) if finite else math.nan
-    observed_osc = bool(finite and result.success and _is_osc(index))
-    report = analyse_result(problem, result, method=method)
-    theory_osc = bool(report.oscillatory)
-    dich = bool(report.dichotomy_preserved)
+    Theory comes from the transfer matrix at the point for a linear-quadratic problem
+    (:func:`ocpstab.stability.analyse` with the method's scheme, the pairing
+    Scheme(τ, 1 − τ) for ``direct``), and from the step-by-step linearisation along
+    the computed solution otherwise (:func:`ocpstab.stability.analyse_result`).
+    """
+    from .oscillation import oscillation_index
+    from .stability import analyse, analyse_result, scheme_for
+
+    osc = oscillation_index(result)
+    index = float(osc.value)
+    observed_osc = bool(result.success and osc.oscillatory)
+    if problem.is_linear_quadratic:
+        rep = analyse(problem, result.dt, scheme_for(method, result.scheme), result.params)
+        theory_osc, dich, rho = bool(rep.oscillatory), bool(rep.dichotomy_preserved), float(rep.spectral_radius)
+    else:
+        nodal = nodal_result(method, result)
+        if nodal is not None and np.all(np.isfinite(nodal.x)) and np.all(np.isfinite(nodal.lam)):
+            st = analyse_result(problem, nodal)
+            theory_osc = bool(np.any(st.oscillatory))
+            dich = bool(np.all(st.dichotomy_preserved))
+            rho = float(np.max(st.spectral_radius))
+        else:
+            theory_osc, dich, rho = False, False, math.nan
     theory_class = "unstable" if not dich else ("oscillatory" if theory_osc else "smooth")
     if result.status is Status.UNSTABLE:
         observed_class = "unstable"
@@ -168,7 +183,7 @@ def classify(method: str, problem: Problem, result: Result) -> dict[str, Any]:
         "status": result.status.value,
         "oscillation_index": index,
         "oscillatory": observed_osc,
-        "spectral_radius": float(report.spectral_radius),
+        "spectral_radius": rho,
         "dichotomy_preserved": dich,
         "theory_oscillatory": theory_osc,
         "theory_class": theory_class,
@@ -176,10 +191,11 @@ def classify(method: str, problem: Problem, result: Result) -> dict[str, Any]:
     }
 
 
-def _is_osc(index: float) -> bool:
-    from .oscillation import OSCILLATION_THRESHOLD
-
-    return bool(index > OSCILLATION_THRESHOLD)
+def nodal_result(method: str, result: Result) -> Result | None:
+    """A result with nodal costates and the scheme whose equations it solves (for linearisation)."""
+    if method == "indirect":
+        return result
+    return None
 
 
 @dataclass(frozen=True)
@@ -207,7 +223,11 @@ def _run_column(col: _Column) -> list[dict[str, Any]]:
         try:
             result = _solve(col.method, problem, dt, scheme, values, guess)
             record = classify(col.method, problem, result)
-            guess = result if result.success else guess
+            # Warm start along alpha only where it helps: on a linear-quadratic problem the
+            # solve is exact from any guess, and a cold start keeps every point reproducible
+            # to the bit whatever order (or resume) it was computed in.
+            if result.success and not problem.is_linear_quadratic:
+                guess = result
         except Exception as exc:  # a point that fails is recorded as failed; the sweep goes on
             record = {
                 "success": False,
@@ -509,8 +529,8 @@ def to_csv(records: Sequence[Mapping[str, Any]]) -> str:
 
 
 def theory_curves(spec: SweepSpec, problem: Problem, n: int = 60) -> list[dict[str, Any]]:
-    """Theoretical onset α(Δt) per method and τ, on a fine Δt grid."""
-    from .stability import theoretical_onset
+    """Theoretical onset α(Δt) per method and τ, on a fine Δt grid (linear-quadratic models)."""
+    from .stability import scheme_for, theoretical_onset
 
     values = problem.values(dict(spec.overrides))
     dts = np.geomspace(min(spec.grid.dts), max(spec.grid.dts), n)
@@ -518,14 +538,11 @@ def theory_curves(spec: SweepSpec, problem: Problem, n: int = 60) -> list[dict[s
     curves = []
     for method in spec.methods:
         for tau in spec.taus:
-            onsets = []
-            for d in dts:
-                try:
-                    onsets.append(
-                        theoretical_onset(problem, float(d), Scheme(tau), values, method=method, alpha_range=(lo, hi))
-                    )
-                except InputError:
-                    onsets.append(None)
+            scheme = scheme_for(method, tau)
+            onsets = [
+                theoretical_onset(problem, float(d), scheme, values, alpha_range=(lo, hi), rtol=1e-6).alpha
+                for d in dts
+            ]
             curves.append({"method": method, "tau": tau, "dt": dts.tolist(), "alpha": onsets})
     return curves
 

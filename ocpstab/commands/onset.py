@@ -8,7 +8,7 @@ import math
 from .._io import write_json
 from ..errors import InputError
 from ..result import jsonable
-from ._common import add_model_argument, add_point_arguments, resolve_point
+from ._common import add_model_argument, add_point_arguments, check_outputs, resolve_point
 
 METHODS = ("indirect", "direct")
 
@@ -51,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
     from ..oscillation import observed_onset
 
     point = resolve_point(args)
+    check_outputs(args)
     lo, hi = parse_alpha_range(args.alpha_range)
     onset = observed_onset(
         point.problem,

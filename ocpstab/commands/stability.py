@@ -7,7 +7,7 @@ from typing import Any
 
 from .._io import write_json
 from ..result import jsonable
-from ._common import add_model_argument, add_point_arguments, resolve_point
+from ._common import add_model_argument, add_point_arguments, check_outputs, resolve_point
 
 METHODS = ("indirect", "direct")
 
@@ -53,6 +53,7 @@ def stability_payload(problem, values, scheme, dt: float, method: str) -> tuple[
 
 def run(args: argparse.Namespace) -> int:
     point = resolve_point(args)
+    check_outputs(args)
     payload, ok = stability_payload(point.problem, point.values, point.scheme, point.dt, args.method)
     if args.json:
         write_json(args.json, jsonable(payload))
