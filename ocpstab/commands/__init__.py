@@ -6,7 +6,7 @@ Each module has ``register(subparsers)``, which adds its parser and sets
 
 from __future__ import annotations
 
-from . import models, reproduce, solve
+from . import compare, models, reproduce, solve
 
 #: The registered command modules, in the order ``ocpstab --help`` lists them.
-COMMANDS = [solve, models, reproduce]
+COMMANDS = [solve, compare, models, reproduce]

@@ -8,11 +8,12 @@ from typing import Any
 import numpy as np
 
 from .._io import save_figure, write_json
+from ..errors import InputError
 from ..problem import Problem
 from ..result import Result
 from ._common import add_model_argument, add_point_arguments, resolve_point
 
-METHODS = ("indirect",)
+METHODS = ("indirect", "direct")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -20,23 +21,38 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_model_argument(p)
     p.add_argument("--method", choices=METHODS, default="indirect", help="indirect (rootfinder) or direct (Ipopt)")
     add_point_arguments(p)
-    p.add_argument("--solver", default=None, help="indirect: newton (default), fast_newton, kinsol, ipopt")
+    p.add_argument("--solver", default=None, help="indirect only: newton (default), fast_newton, kinsol, ipopt")
     p.add_argument("--json", metavar="FILE", help="write the result as JSON ('-' for standard output)")
     p.add_argument("--plot", metavar="FILE", help="write a figure (format from the suffix: .png, .pdf, .svg)")
     p.set_defaults(run=run)
 
 
 def solve_point(method: str, problem: Problem, dt: float, scheme, values, solver: str | None = None) -> Result:
-    """Solve with the named method (shared by solve and compare)."""
+    """Solve with the named method (shared by solve and compare).
+
+    Raises
+    ------
+    InputError
+        If `solver` is given with the direct method (it always uses Ipopt).
+    """
+    from ..direct import solve_direct
     from ..indirect import solve_indirect
 
     if method == "indirect":
         return solve_indirect(problem, dt, scheme, values, solver=solver or "newton")
+    if method == "direct":
+        if solver is not None:
+            raise InputError(f"`--solver` applies to --method indirect only (direct always uses Ipopt), got {solver!r}")
+        return solve_direct(problem, dt, scheme, values)
     raise AssertionError(method)  # argparse restricts the choices
 
 
 def result_payload(result: Result, problem: Problem) -> dict[str, Any]:
-    """The JSON of one solve, with the closed form and its errors where the model has one."""
+    """The JSON of one solve, with the closed form and its errors where the model has one.
+
+    For a direct result ``lam``/``t_lam`` are the multipliers μ_n at the costate
+    τ-points, compared with the closed-form λ at those times.
+    """
     out = result.to_dict()
     if problem.exact is not None:
         ex_x = problem.exact(result.t, result.params)["x"]
