@@ -22,7 +22,7 @@ def jellyfish_kkt(tau, dt, alpha, vt=VT):
     the Lagrangian J + Σ μ_n (Δt f_n − v_n + v_{n−1}) + λ_0 (v_o − v_0).
     Returns v, u, μ (N,), λ_0.
     """
-    N = int(round(T / dt))
+    N = round(T / dt)
     rows = np.arange(N)
     S = sp.csr_matrix(
         (np.r_[np.full(N, tau), np.full(N, 1 - tau)], (np.r_[rows, rows], np.r_[rows, rows + 1])), shape=(N, N + 1)
@@ -66,7 +66,7 @@ def test_nodal_costates_follow_the_written_out_relations(jelly, tau):
     """λ_N = ∇φ = 0, λ_{n−1} = μ_n + τΔt ∇ₓH_n and μ_n = (1−τ)λ_{n−1} + τλ_n (jellyfish H by hand)."""
     dt, alpha = 0.1, 1e-2
     r = solve_direct(jelly, dt, tau, {"alpha": alpha})
-    v, u, mu, lam0 = jellyfish_kkt(tau, dt, alpha)
+    v, _, mu, lam0 = jellyfish_kkt(tau, dt, alpha)
     lam = nodal_costates(r)[:, 0]
     vm = tau * v[:-1] + (1 - tau) * v[1:]
     hx = (vm - VT) - B / M * mu  # ∇ᵥH with H = ½(v − v_t)² + α/2 u² + μ(−b/m v + u/m − a)
