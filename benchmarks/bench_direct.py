@@ -1,17 +1,23 @@
 """Direct transcription: build and solve seconds against a plain hand-written nlpsol (not a test).
 
-For the jellyfish at τ = ½ (MP), α = 1e-2, for N = 1e2 … 1e5 steps, in the same run:
+For the jellyfish at τ = ½ (MP), α = 1e-2, T = 10, for N = 1e2 … 1e5 steps, in the same run:
 
-- ocpstab: ``transcribe_direct`` (one SX step Function mapped over N in MX, P = [Δt, τ, p]
-  as NLP parameters) and ``solve_direct`` (Ipopt with ocpstab's default options);
-- baseline: the same NLP written by hand with vectorised SX expressions (v, u stacked,
-  the same Ipopt options, the same symbolic parameters), ``casadi.nlpsol`` directly.
+- baseline: the same NLP written by hand with vectorised SX expressions (v_0..v_N, u_1..u_N
+  stacked, the same symbolic parameters P = [Δt, τ, p], the same Ipopt options), passed
+  to ``casadi.nlpsol`` as it is (SX: nothing to expand);
+- ocpstab (default): ``transcribe_direct`` — one SX step Function mapped in MX over blocks
+  of ``BLOCK`` steps, and Ipopt given the per-step derivatives assembled by
+  :mod:`ocpstab._direct_derivatives`; then ``solve_direct``;
+- ``--variants``: also ocpstab's graph with nlpsol's own AD of the mapped graph
+  (``STRUCTURED = False``) and with ``expand=True`` — both slow to build at large N, so
+  they run only up to ``--variants-max-n`` (default 1e4).
 
-Prints seconds and the ratios ocpstab / baseline.  Targets (issue 3): build ≤ 3 s at
-N = 1e5; solve ≤ 1.5 × the baseline.  ``--expand`` also times ocpstab's graph with
-nlpsol's ``expand=True`` (slow to build at large N).
+Build seconds include everything up to a ready solver (for ocpstab: the NLP graph, the
+KKT-check and nodal-costate Functions and ``nlpsol``); solve seconds are the best of
+``--repeat`` solves (the solver call only, as ``Result.solve_s``).  Targets (issue 3):
+build ≤ 3 s at N = 1e5, solve ≤ 1.5 × the baseline.
 
-Run: ``PYTHONPATH=. python benchmarks/bench_direct.py [--max-n 100000] [--repeat 3] [--expand]``
+Run: ``PYTHONPATH=. python benchmarks/bench_direct.py [--max-n 100000] [--repeat 3] [--variants]``
 """
 
 from __future__ import annotations
@@ -27,8 +33,8 @@ from ocpstab.direct import DEFAULT_IPOPT_OPTIONS, solve_direct, transcribe_direc
 from ocpstab.models import jellyfish
 
 
-def baseline(N: int):
-    """The jellyfish MP NLP written by hand in SX (v_0..v_N, u_1..u_N stacked)."""
+def baseline(N: int) -> ca.Function:
+    """The jellyfish τ-scheme NLP written by hand in SX (v_0..v_N, u_1..u_N stacked)."""
     v, u = ca.SX.sym("v", N + 1), ca.SX.sym("u", N)
     dt, tau = ca.SX.sym("dt"), ca.SX.sym("tau")
     m, b, a, vo, vt, alpha, T = (ca.SX.sym(n) for n in ("m", "b", "a", "vo", "vt", "alpha", "T"))
@@ -40,58 +46,66 @@ def baseline(N: int):
     return ca.nlpsol("hand", "ipopt", {"x": ca.vertcat(v, u), "p": P, "f": J, "g": g}, opts)
 
 
-def best(fn, repeat):
-    times = []
-    out = None
-    for _ in range(repeat):
+def _ocpstab(problem, N, dt, values, repeat, structured, expand):
+    direct.STRUCTURED, direct.EXPAND = structured, expand
+    direct._CACHE.clear()
+    direct._GRAPHS.clear()
+    try:
         t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
+        transcribe_direct(problem, N)
+        build = time.perf_counter() - t0
+        results = [solve_direct(problem, dt, 0.5, values) for _ in range(repeat)]
+    finally:
+        direct.STRUCTURED, direct.EXPAND = True, False
+        direct._CACHE.clear()
+        direct._GRAPHS.clear()
+    assert all(r.success for r in results), results[-1].message
+    return build, min(r.solve_s for r in results), results[-1]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--max-n", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--expand", action="store_true", help="also time expand=True builds (slow at large N)")
+    ap.add_argument("--variants", action="store_true", help="also nlpsol-AD and expand=True builds")
+    ap.add_argument("--variants-max-n", type=int, default=10_000)
     args = ap.parse_args()
     problem = jellyfish()
-    dt_total = 10.0
     values = {**problem.defaults, "alpha": 1e-2}
     p = problem.parameter_vector(values)
-    print(
-        f"{'N':>7} {'variant':>14} {'build_s':>9} {'solve_s':>9} {'hand_build':>10} {'hand_solve':>10} "
-        f"{'build/hand':>10} {'solve/hand':>10} {'max|dv|':>9}"
+    print(f"jellyfish MP, alpha = 1e-2, T = 10; Ipopt options {DEFAULT_IPOPT_OPTIONS}; BLOCK = {direct.BLOCK}")
+    head = (
+        f"{'N':>7} {'variant':>16} {'build_s':>8} {'solve_s':>8} {'hand_build':>10} {'hand_solve':>10} "
+        f"{'build/hand':>10} {'solve/hand':>10} {'max|dv|':>8}"
     )
+    print(head)
     for N in (100, 1_000, 10_000, 100_000):
         if N > args.max_n:
             break
-        dt = dt_total / N
+        dt = 10.0 / N
         P = np.concatenate([[dt, 0.5], p])
         t0 = time.perf_counter()
         hand = baseline(N)
         hand_build = time.perf_counter() - t0
-        hand_solve, sol = best(lambda h=hand, q=P: h(x0=0, p=q, lbg=0, ubg=0), args.repeat)
-        v_hand = np.asarray(sol["x"]).ravel()[: N + 1]
-        variants = [False, True] if args.expand else [False]
-        for expand in variants:
-            direct.EXPAND = expand
-            direct._CACHE.clear()
-            direct._GRAPHS.clear()
+        times = []
+        for _ in range(args.repeat):
             t0 = time.perf_counter()
-            transcribe_direct(problem, N)
-            build = time.perf_counter() - t0
-            _, r = best(lambda h=dt: solve_direct(problem, h, 0.5, values), args.repeat)
-            assert r.success, r.message
+            sol = hand(x0=0, p=P, lbg=0, ubg=0)
+            times.append(time.perf_counter() - t0)
+        assert hand.stats()["success"]
+        hand_solve = min(times)
+        v_hand = np.asarray(sol["x"]).ravel()[: N + 1]
+        variants = [("structured", True, False)]
+        if args.variants and N <= args.variants_max_n:
+            variants += [("nlpsol AD", False, False), ("expand=True", False, True)]
+        for name, structured, expand in variants:
+            build, solve, r = _ocpstab(problem, N, dt, values, args.repeat, structured, expand)
             dv = float(np.abs(r.x[:, 0] - v_hand).max())
             print(
-                f"{N:>7} {'expand' if expand else 'map (default)':>14} {build:>9.3f} {r.solve_s:>9.4f} "
-                f"{hand_build:>10.3f} {hand_solve:>10.4f} {build / hand_build:>10.2f} "
-                f"{r.solve_s / hand_solve:>10.2f} {dv:>9.1e}",
+                f"{N:>7} {name:>16} {build:>8.3f} {solve:>8.4f} {hand_build:>10.3f} {hand_solve:>10.4f} "
+                f"{build / hand_build:>10.2f} {solve / hand_solve:>10.2f} {dv:>8.1e}",
                 flush=True,
             )
-        direct.EXPAND = False
 
 
 if __name__ == "__main__":

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from .compare import Comparison as Comparison
+from .compare import compare as compare
+from .compare import solve_indirect_from_direct as solve_indirect_from_direct
+from .direct import solve_direct as solve_direct
+from .direct import transcribe_direct as transcribe_direct
 from .errors import InputError as InputError
 from .errors import ModelError as ModelError
 from .errors import OcpstabError as OcpstabError
@@ -23,6 +28,7 @@ __all__ = [
     "EE",
     "IE",
     "MP",
+    "Comparison",
     "InputError",
     "ModelError",
     "OcpstabError",
@@ -31,7 +37,11 @@ __all__ = [
     "Result",
     "Scheme",
     "Status",
+    "compare",
     "quadratic_cost",
+    "solve_direct",
     "solve_indirect",
+    "solve_indirect_from_direct",
+    "transcribe_direct",
     "transcribe_indirect",
 ]

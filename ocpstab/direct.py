@@ -50,6 +50,19 @@ indirect *partitioned* scheme (τ for the states, 1−τ for the costates,
 and control equations are the direct ones.  This holds for any smooth problem and any
 τ, linear-quadratic or not (the tests check it on a nonlinear pendulum at τ = ¼, ½, ¾).
 ``Result.stats["lam_nodal"]`` holds them, at the node times ``Result.t``.
+
+Building and solving
+--------------------
+The per-step Function is mapped over blocks of :data:`BLOCK` steps (expanded to SX
+inside a block) and the blocks are mapped in MX, which amortises the cost of a mapped
+call.  Ipopt's gradient, constraint Jacobian and Hessian of the Lagrangian are handed
+to ``nlpsol`` ready-made (:mod:`ocpstab._direct_derivatives`: per-step SX derivatives,
+mapped, scattered by one constant sparse matrix); letting ``nlpsol`` differentiate the
+mapped graph, or ``expand`` it, was slower to build (measured in
+``benchmarks/bench_direct.py``: at N = 1e4, 0.13 s structured vs 0.86 s with nlpsol's
+AD and 3.7 s expanded).  After each solve the constraints and the gradient of the
+Lagrangian are recomputed with CasADi's reverse-mode AD of the NLP graph — independent
+of the derivatives Ipopt used — and a result is a success only if both are small.
 """
 
 from __future__ import annotations
@@ -67,6 +80,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ._direct_derivatives import derivative_functions
 from .errors import InputError
 from .problem import Problem
 from .result import Result, Status
@@ -93,9 +107,9 @@ WARM_START_OPTIONS: dict[str, Any] = {
     "mu_init": 1e-9,
 }
 
-#: Whether nlpsol expands the MX graph to SX.  Measured in benchmarks/bench_direct.py:
-#: expanding costs far more at build time than it saves per solve (see the module's
-#: benchmark notes); the unexpanded map keeps the build linear and cheap.
+#: Whether nlpsol expands the MX graph to SX (then nlpsol's own AD is used).  Measured in
+#: benchmarks/bench_direct.py: expanding costs far more at build time (3.7 s at N = 1e4,
+#: tens of seconds at 1e5) than it saves per solve; kept as a switch for the benchmark.
 EXPAND = False
 
 #: Steps per block: the per-step SX Function is mapped over BLOCK steps and expanded to
@@ -103,6 +117,10 @@ EXPAND = False
 #: is one more expanded block).  This amortises the per-call overhead of a mapped
 #: evaluation over BLOCK steps (benchmarks/bench_direct.py).
 BLOCK = 16
+
+#: Hand Ipopt the per-step derivatives of :mod:`ocpstab._direct_derivatives` instead of
+#: letting nlpsol differentiate the mapped graph (faster to build at large N).
+STRUCTURED = True
 
 
 def _map_blocks(fn: ca.Function, N: int, columns: list, constants: list) -> list:
@@ -267,14 +285,17 @@ def _graph(problem: Problem, N: int) -> _Graph:
     xN = X[:, N - 1]
     g = ca.vertcat(x0 - problem.functions["x0"](p), ca.vec(G))
     J = ca.sum2(Lrow) + problem.functions["phi"](xN, p)
+    grad_f, jac_g, hess_lag = derivative_functions(problem, N, w, P, _map_blocks)
     lam_g = ca.MX.sym("lam_g", g.numel())
+    # The KKT check uses CasADi's reverse-mode AD of the NLP graph, independent of the
+    # structured derivatives handed to Ipopt.
     grad = ca.gradient(J + ca.dot(lam_g, g), w)
     kkt = ca.Function("kkt", [w, lam_g, P], [g, grad], ["w", "lam_g", "P"], ["g", "grad_lagrangian"])
     mu = -ca.reshape(lam_g[nx:], nx, N)
     (lam_prev,) = _map_blocks(_nodal_step(problem), N, [Xprev, X, U, mu], [dt, tau, p])
     nodal = ca.Function("nodal_costates", [w, lam_g, P], [ca.horzcat(lam_prev, problem.functions["dphi"](xN, p))])
     constraints = ca.Function("g", [w, P], [g], ["w", "P"], ["g"])
-    nlp = {"x": w, "p": P, "f": J, "g": g, "_problem": problem}
+    nlp = {"x": w, "p": P, "f": J, "g": g, "_problem": problem, "_derivatives": (grad_f, jac_g, hess_lag)}
     built = _Graph(nlp, constraints, kkt, nodal, time.perf_counter() - start)
     with _LOCK:
         if len(_GRAPHS) > 64:
@@ -285,6 +306,11 @@ def _graph(problem: Problem, N: int) -> _Graph:
 
 def _nlpsol(nlp: dict, ipopt: Mapping[str, Any]) -> ca.Function:
     opts = {"ipopt": dict(ipopt), "print_time": False, "expand": EXPAND, "error_on_fail": False}
+    if STRUCTURED and not EXPAND:
+        grad_f, jac_g, hess_lag = nlp["_derivatives"]
+        opts.update({"grad_f": grad_f, "jac_g": jac_g})
+        if ipopt.get("hessian_approximation", "exact") == "exact":
+            opts["hess_lag"] = hess_lag
     clean = {k: v for k, v in nlp.items() if not k.startswith("_")}
     with contextlib.redirect_stdout(io.StringIO()):
         return ca.nlpsol("direct", "ipopt", clean, opts)
@@ -527,7 +553,7 @@ def solve_direct(
             f"{1 - scheme.tau_x:g}; got tau_costate = {scheme.tau_lam:g}"
         )
     tau = scheme.tau_x
-    if isinstance(warm_start, bool) is False:
+    if not isinstance(warm_start, bool):
         raise InputError(f"`warm_start` must be True or False, got {warm_start!r}")
     values = problem.values(params)
     N = problem.steps(values, dt)

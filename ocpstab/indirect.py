@@ -197,8 +197,8 @@ def _guess_vector(tr: IndirectTranscription, guess: Any) -> np.ndarray:
         return np.zeros(tr.size)
     if isinstance(guess, Result):
         lam = guess.lam
-        if lam.shape[0] != tr.N + 1:  # direct costates live at τ-points: no nodal guess
-            lam = np.zeros((tr.N + 1, tr.problem.nx))
+        if lam.shape[0] != tr.N + 1:  # direct multipliers live at τ-points: use their nodal reconstruction
+            lam = guess.stats.get("lam_nodal", np.zeros((tr.N + 1, tr.problem.nx)))
         return tr.pack(guess.x, lam, guess.u)
     if isinstance(guess, Mapping):
         missing = {"x", "lam", "u"} - set(guess)

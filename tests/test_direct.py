@@ -163,3 +163,33 @@ def test_infeasible_constraints_are_not_reported_as_success(jelly):
     r = solve_direct(jelly, 0.1, MP, {"alpha": 1e-2}, guess=np.full(201, np.nan))
     assert not r.success
     assert r.status in (Status.SOLVER_FAILED, Status.NONFINITE)
+
+
+@pytest.mark.parametrize("dt", [3.0 / 32, 0.05, 0.3])  # N = 32 (whole blocks), 60 (a remainder), 10 (< one block)
+def test_structured_derivatives_equal_casadi_ad_of_the_nlp(dt):
+    """The per-step derivatives handed to Ipopt equal CasADi's AD of the whole NLP graph."""
+    import casadi as ca
+
+    pb = pendulum()
+    tr = transcribe_direct(pb, round(3.0 / dt))
+    nlp = tr._graph.nlp
+    grad_f, jac_g, hess_lag = nlp["_derivatives"]
+    w, P = nlp["x"], nlp["p"]
+    lf, lg = ca.MX.sym("lf"), ca.MX.sym("lg", nlp["g"].numel())
+    ref = ca.Function(
+        "ref",
+        [w, P, lf, lg],
+        [
+            ca.gradient(nlp["f"], w),
+            ca.jacobian(nlp["g"], w),
+            ca.triu(ca.hessian(lf * nlp["f"] + ca.dot(lg, nlp["g"]), w)[0]),
+        ],
+    )
+    rng = np.random.default_rng(1)
+    wv = rng.uniform(-1, 1, tr.size)
+    Pv = tr.parameters(dt, 0.3, pb.defaults)
+    lgv = rng.uniform(-1, 1, tr.n_constraints)
+    g_ref, j_ref, h_ref = (np.asarray(ca.DM(m).full()) for m in ref(wv, Pv, 0.7, lgv))
+    assert np.abs(np.asarray(grad_f(wv, Pv)[1]).ravel() - g_ref.ravel()).max() < 1e-12
+    assert np.abs(np.asarray(jac_g(wv, Pv)[1].full()) - j_ref).max() < 1e-12
+    assert np.abs(np.asarray(hess_lag(wv, Pv, 0.7, lgv).full()) - h_ref).max() < 1e-12

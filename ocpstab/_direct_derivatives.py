@@ -1,0 +1,142 @@
+"""Exact first and second derivatives of the direct NLP, assembled from per-step blocks.
+
+``casadi.nlpsol`` would derive the constraint Jacobian and the Hessian of the
+Lagrangian by algorithmic differentiation of the whole mapped MX graph; at N = 1e5 that
+costs seconds of sparsity analysis and colouring (benchmarks/bench_direct.py).  The
+NLP is a sum over steps of functions of the local variables z_n = (x_{n−1}, u_n, x_n),
+which are contiguous in w = [x_0, u_1, x_1, …, u_N, x_N] (z_n starts at (n−1)(nu+nx)).
+So each derivative is one small SX Function of z_n (CasADi's AD of the per-step
+Function), mapped over the steps, whose outputs (the structural non-zeros of the local
+block) are scattered and summed into the global sparse matrix by one constant sparse
+0/1 matrix built with numpy.  Ipopt receives them through nlpsol's ``grad_f``,
+``jac_g`` and ``hess_lag`` options.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import casadi as ca
+import numpy as np
+
+from .problem import Problem
+from .scheme import tau_point
+
+__all__ = ["derivative_functions"]
+
+Mapper = Callable[[ca.Function, int, list, list], list]
+
+
+def _local(problem: Problem):
+    nx, nu = problem.nx, problem.nu
+    z = ca.SX.sym("z", 2 * nx + nu)
+    xp, u, xn = z[:nx], z[nx : nx + nu], z[nx + nu :]
+    dt, tau = ca.SX.sym("dt"), ca.SX.sym("tau")
+    p = ca.SX.sym("p", problem.p.numel())
+    xm = tau_point(xp, xn, tau)
+    g = xn - xp - dt * problem.functions["f"](xm, u, p)
+    cost = dt * problem.functions["L"](xm, u, p)
+    return z, dt, tau, p, g, cost
+
+
+def _scatter(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> tuple[ca.Sparsity, ca.DM]:
+    """Sparsity of the global matrix and the 0/1 matrix summing triplet values into its non-zeros."""
+    nrow, ncol = shape
+    key = cols.astype(np.int64) * nrow + rows.astype(np.int64)
+    uniq, where = np.unique(key, return_inverse=True)  # sorted by (col, row): CCS order
+    ucol, urow = uniq // nrow, uniq % nrow
+    colind = np.zeros(ncol + 1, dtype=np.int64)
+    np.add.at(colind, ucol + 1, 1)
+    sparsity = ca.Sparsity(nrow, ncol, np.cumsum(colind).tolist(), urow.tolist())
+    nt = len(key)
+    # S (nnz × nt): S[where[t], t] = 1, in CCS (one entry per column t).
+    s_sp = ca.Sparsity(len(uniq), nt, list(range(nt + 1)), where.tolist())
+    return sparsity, ca.DM(s_sp, 1.0)
+
+
+def derivative_functions(
+    problem: Problem, N: int, w: ca.MX, P: ca.MX, mapper: Mapper
+) -> tuple[ca.Function, ca.Function, ca.Function]:
+    """``grad_f``, ``jac_g`` and ``hess_lag`` Functions for ``nlpsol`` (Ipopt's signatures).
+
+    Parameters
+    ----------
+    problem : Problem
+    N : int
+    w, P : casadi.MX
+        The decision and parameter symbols of the NLP.
+    mapper : callable
+        ``mapper(fn, N, columns, constants)`` evaluating a per-step Function over the steps.
+
+    Returns
+    -------
+    grad_f : (w, P) -> (f, ∇f)
+    jac_g : (w, P) -> (g, ∂g/∂w)
+    hess_lag : (w, P, lam_f, lam_g) -> triu(∇²(lam_f f + lam_gᵀ g))
+    """
+    nx, nu = problem.nx, problem.nu
+    nc, nz = nu + nx, 2 * nx + nu
+    nw, ng = nx + N * nc, (N + 1) * nx
+    z, dt_s, tau_s, p_s, g_s, cost_s = _local(problem)
+    lam_s, sig_s = ca.SX.sym("lam", nx), ca.SX.sym("sigma")
+
+    jac_loc = ca.jacobian(g_s, z)
+    hess_loc = ca.triu(ca.hessian(sig_s * cost_s + ca.dot(lam_s, g_s), z)[0])
+    # One Function per NLP derivative, so that no evaluation computes outputs it discards.
+    d_grad = ca.Function("direct_step_grad", [z, dt_s, tau_s, p_s], [cost_s, ca.gradient(cost_s, z)])
+    d_jac = ca.Function("direct_step_jac", [z, dt_s, tau_s, p_s], [g_s, ca.vertcat(*jac_loc.nonzeros())])
+    d2 = ca.Function("direct_step_d2", [z, lam_s, sig_s, dt_s, tau_s, p_s], [ca.vertcat(*hess_loc.nonzeros())])
+
+    # Local variables of every step, (nz, N): z_n = w[(n−1)nc : (n−1)nc + nz].
+    # Rows 0..nc−1 are (x_{n−1}, u_n) = w[(n−1)nc : n nc]; rows nc..nz−1 are x_n from the (u_n, x_n) blocks.
+    Z = ca.vertcat(ca.reshape(w[: N * nc], nc, N), ca.reshape(w[nx:], nc, N)[nu:, :])
+    dt, tau, p = P[0], P[1], P[2:]
+    Lrow, grads = mapper(d_grad, N, [Z], [dt, tau, p])
+    G, jnz = mapper(d_jac, N, [Z], [dt, tau, p])
+    lamg = ca.MX.sym("lam_g", ng)
+    lamf = ca.MX.sym("lam_f")
+    Lam = ca.reshape(lamg[nx:], nx, N)
+    (hnz,) = mapper(d2, N, [Z, Lam], [lamf, dt, tau, p])
+
+    steps = np.arange(N, dtype=np.int64)
+    offset = steps * nc  # global index of z_n[0]
+
+    # ---------------- objective and gradient
+    xN = w[nw - nx :]
+    phi = problem.functions["phi"](xN, p)
+    xs = ca.SX.sym("x", nx)
+    ps = ca.SX.sym("p", problem.p.numel())
+    phi_sx = problem.functions["phi"](xs, ps)
+    dphi = ca.Function("dphi", [xs, ps], [ca.gradient(phi_sx, xs)])(xN, p)
+    f = ca.sum2(Lrow) + phi
+    rows = np.concatenate([(offset[:, None] + np.arange(nz)[None, :]).ravel(), nw - nx + np.arange(nx)])
+    sp_g, S_g = _scatter(rows, np.zeros_like(rows), (nw, 1))
+    grad = ca.mtimes(S_g, ca.vertcat(ca.vec(grads), dphi))
+    grad_f = ca.Function("nlp_grad_f", [w, P], [f, ca.densify(ca.MX(sp_g, grad))], ["x", "p"], ["f", "grad_f_x"])
+
+    # ---------------- constraints and Jacobian
+    x0 = problem.functions["x0"](p)
+    g = ca.vertcat(w[:nx] - x0, ca.vec(G))
+    jsp = jac_loc.sparsity()
+    jr, jc = np.array(jsp.get_triplet()[0], dtype=np.int64), np.array(jsp.get_triplet()[1], dtype=np.int64)
+    rows = np.concatenate([np.arange(nx), (nx + steps[:, None] * nx + jr[None, :]).ravel()])
+    cols = np.concatenate([np.arange(nx), (offset[:, None] + jc[None, :]).ravel()])
+    sp_j, S_j = _scatter(rows, cols, (ng, nw))
+    jvals = ca.mtimes(S_j, ca.vertcat(ca.DM.ones(nx), ca.vec(jnz)))
+    jac_g = ca.Function("nlp_jac_g", [w, P], [g, ca.MX(sp_j, jvals)], ["x", "p"], ["g", "jac_g_x"])
+
+    # ---------------- Hessian of the Lagrangian (upper triangle)
+    hsp = hess_loc.sparsity()
+    hr, hc = np.array(hsp.get_triplet()[0], dtype=np.int64), np.array(hsp.get_triplet()[1], dtype=np.int64)
+    hphi = ca.triu(ca.hessian(phi_sx, xs)[0])
+    tsp = hphi.sparsity()
+    tr_, tc_ = np.array(tsp.get_triplet()[0], dtype=np.int64), np.array(tsp.get_triplet()[1], dtype=np.int64)
+    tvals = ca.Function("hphi", [xs, ps], [ca.vertcat(*hphi.nonzeros())])(xN, p) if tsp.nnz() else ca.MX(0, 1)
+    rows = np.concatenate([(offset[:, None] + hr[None, :]).ravel(), nw - nx + tr_])
+    cols = np.concatenate([(offset[:, None] + hc[None, :]).ravel(), nw - nx + tc_])
+    sp_h, S_h = _scatter(rows, cols, (nw, nw))
+    hvals = ca.mtimes(S_h, ca.vertcat(ca.vec(hnz), lamf * tvals))
+    hess_lag = ca.Function(
+        "nlp_hess_l", [w, P, lamf, lamg], [ca.MX(sp_h, hvals)], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
+    )
+    return grad_f, jac_g, hess_lag
