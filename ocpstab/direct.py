@@ -564,6 +564,8 @@ def solve_direct(
     build_s = 0.0 if cached else tr.build_s
     P = tr.parameters(dt, tau, values)
     w0, lam_g0 = _guess(tr, guess, P, tau)
+    if not np.all(np.isfinite(w0)):
+        raise InputError("`guess` must be finite (its x and u contain NaN or infinite values)")
     use_warm = warm_start and lam_g0 is not None
     solver = tr.warm_solver() if use_warm else tr.solver
     args: dict[str, Any] = {"x0": w0, "p": P, "lbg": 0.0, "ubg": 0.0}

@@ -158,11 +158,32 @@ def test_failed_nlp_is_a_status_not_an_answer():
     assert r.stats["solver_status"] == "Maximum_Iterations_Exceeded"
 
 
-def test_infeasible_constraints_are_not_reported_as_success(jelly):
-    """An NLP whose iterate is non-finite from the start: Ipopt fails and so does the result."""
-    r = solve_direct(jelly, 0.1, MP, {"alpha": 1e-2}, guess=np.full(201, np.nan))
-    assert not r.success
-    assert r.status in (Status.SOLVER_FAILED, Status.NONFINITE)
+def test_an_impossible_nlp_fails_with_ipopts_status():
+    """min Σ Δt (u − α u⁴): unbounded below, so Ipopt cannot converge."""
+    import casadi as ca
+
+    from ocpstab import Problem
+
+    x, u, alpha = ca.SX.sym("x"), ca.SX.sym("u"), ca.SX.sym("alpha")
+    pb = Problem.define(
+        name="unbounded",
+        states=x,
+        controls=u,
+        parameters=[(alpha, 1.0, "weight", True)],
+        dynamics=u,
+        running_cost=u - alpha * u**4,
+        initial_state=0.0,
+        horizon=1.0,
+    )
+    r = solve_direct(pb, 0.1, MP, ipopt_options={"max_iter": 100})
+    assert not r.success and r.status is Status.SOLVER_FAILED
+    assert r.stats["solver_status"] in r.message
+    assert r.stats["solver_status"] in {"Maximum_Iterations_Exceeded", "Diverging_Iterates"}
+
+
+def test_non_finite_guess_is_bad_input(jelly):
+    with pytest.raises(InputError, match="guess"):
+        solve_direct(jelly, 0.1, MP, {"alpha": 1e-2}, guess=np.full(201, np.nan))
 
 
 @pytest.mark.parametrize("dt", [3.0 / 32, 0.05, 0.3])  # N = 32 (whole blocks), 60 (a remainder), 10 (< one block)
