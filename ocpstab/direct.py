@@ -622,7 +622,13 @@ def _result(
         status = Status.RESIDUAL
     else:
         status = Status.SUCCESS
-    message = f"ipopt: {return_status}. {status.explanation}"
+    explanation = (
+        "Ipopt did not converge. Try an initial guess (`guess`, e.g. a solution at a nearby alpha) "
+        "or other `ipopt_options` (e.g. a larger max_iter)."
+        if status is Status.SOLVER_FAILED
+        else status.explanation
+    )
+    message = f"ipopt: {return_status}. {explanation}"
     if status is Status.RESIDUAL:
         message += f" (constraint violation {viol:.3e}, Lagrangian gradient {dual:.3e}, limit {limit:.3e})"
     x, u = tr.unpack(w)
