@@ -1,0 +1,112 @@
+"""Direct transcription: build and solve seconds against a plain hand-written nlpsol (not a test).
+
+For the jellyfish at τ = ½ (MP), α = 1e-2, T = 10, for N = 1e2 … 1e5 steps, in the same run:
+
+- baseline: the same NLP written by hand with vectorised SX expressions (v_0..v_N, u_1..u_N
+  stacked, the same symbolic parameters P = [Δt, τ, p], the same Ipopt options), passed
+  to ``casadi.nlpsol`` as it is (SX: nothing to expand);
+- ocpstab (default): ``transcribe_direct`` — one SX step Function mapped in MX over blocks
+  of ``BLOCK`` steps, and Ipopt given the per-step derivatives assembled by
+  :mod:`ocpstab._direct_derivatives`; then ``solve_direct``;
+- ``--variants``: also ocpstab's graph with nlpsol's own AD of the mapped graph
+  (``STRUCTURED = False``) and with ``expand=True`` — both slow to build at large N, so
+  they run only up to ``--variants-max-n`` (default 1e4).
+
+Build seconds include everything up to a ready solver (for ocpstab: the NLP graph, the
+KKT-check and nodal-costate Functions and ``nlpsol``); solve seconds are the best of
+``--repeat`` solves (the solver call only, as ``Result.solve_s``).  Targets (issue 3):
+build ≤ 3 s at N = 1e5, solve ≤ 1.5 × the baseline.
+
+Run: ``PYTHONPATH=. python benchmarks/bench_direct.py [--max-n 100000] [--repeat 3] [--variants]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import casadi as ca
+import numpy as np
+
+import ocpstab.direct as direct
+from ocpstab.direct import DEFAULT_IPOPT_OPTIONS, solve_direct, transcribe_direct
+from ocpstab.models import jellyfish
+
+
+def baseline(N: int) -> ca.Function:
+    """The jellyfish τ-scheme NLP written by hand in SX (v_0..v_N, u_1..u_N stacked)."""
+    v, u = ca.SX.sym("v", N + 1), ca.SX.sym("u", N)
+    dt, tau = ca.SX.sym("dt"), ca.SX.sym("tau")
+    m, b, a, vo, vt, alpha, T = (ca.SX.sym(n) for n in ("m", "b", "a", "vo", "vt", "alpha", "T"))
+    vm = tau * v[:-1] + (1 - tau) * v[1:]
+    g = ca.vertcat(v[0] - vo, v[1:] - v[:-1] - dt * (-b / m * vm + u / m - a))
+    J = ca.sum1(dt * (0.5 * (vm - vt) ** 2 + 0.5 * alpha * u**2))
+    P = ca.vertcat(dt, tau, m, b, a, vo, vt, alpha, T)
+    opts = {"ipopt": dict(DEFAULT_IPOPT_OPTIONS), "print_time": False}
+    return ca.nlpsol("hand", "ipopt", {"x": ca.vertcat(v, u), "p": P, "f": J, "g": g}, opts)
+
+
+def _ocpstab(problem, N, dt, values, repeat, structured, expand):
+    direct.STRUCTURED, direct.EXPAND = structured, expand
+    direct._CACHE.clear()
+    direct._GRAPHS.clear()
+    try:
+        t0 = time.perf_counter()
+        transcribe_direct(problem, N)
+        build = time.perf_counter() - t0
+        results = [solve_direct(problem, dt, 0.5, values) for _ in range(repeat)]
+    finally:
+        direct.STRUCTURED, direct.EXPAND = True, False
+        direct._CACHE.clear()
+        direct._GRAPHS.clear()
+    assert all(r.success for r in results), results[-1].message
+    return build, min(r.solve_s for r in results), results[-1]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--max-n", type=int, default=100_000)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--variants", action="store_true", help="also nlpsol-AD and expand=True builds")
+    ap.add_argument("--variants-max-n", type=int, default=10_000)
+    args = ap.parse_args()
+    problem = jellyfish()
+    values = {**problem.defaults, "alpha": 1e-2}
+    p = problem.parameter_vector(values)
+    print(f"jellyfish MP, alpha = 1e-2, T = 10; Ipopt options {DEFAULT_IPOPT_OPTIONS}; BLOCK = {direct.BLOCK}")
+    head = (
+        f"{'N':>7} {'variant':>16} {'build_s':>8} {'solve_s':>8} {'hand_build':>10} {'hand_solve':>10} "
+        f"{'build/hand':>10} {'solve/hand':>10} {'max|dv|':>8}"
+    )
+    print(head)
+    for N in (100, 1_000, 10_000, 100_000):
+        if N > args.max_n:
+            break
+        dt = 10.0 / N
+        P = np.concatenate([[dt, 0.5], p])
+        t0 = time.perf_counter()
+        hand = baseline(N)
+        hand_build = time.perf_counter() - t0
+        times = []
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            sol = hand(x0=0, p=P, lbg=0, ubg=0)
+            times.append(time.perf_counter() - t0)
+        assert hand.stats()["success"]
+        hand_solve = min(times)
+        v_hand = np.asarray(sol["x"]).ravel()[: N + 1]
+        variants = [("structured", True, False)]
+        if args.variants and N <= args.variants_max_n:
+            variants += [("nlpsol AD", False, False), ("expand=True", False, True)]
+        for name, structured, expand in variants:
+            build, solve, r = _ocpstab(problem, N, dt, values, args.repeat, structured, expand)
+            dv = float(np.abs(r.x[:, 0] - v_hand).max())
+            print(
+                f"{N:>7} {name:>16} {build:>8.3f} {solve:>8.4f} {hand_build:>10.3f} {hand_solve:>10.4f} "
+                f"{build / hand_build:>10.2f} {solve / hand_solve:>10.2f} {dv:>8.1e}",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()
