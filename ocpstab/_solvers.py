@@ -57,6 +57,7 @@ def make_rootfinder(
         raise InputError(f"`solver` must be one of {', '.join(ROOTFINDERS)}, got {name!r}")
     plugin, opts = ROOTFINDERS[name](dict(options or {}))
     opts["error_on_fail"] = False
+    opts.setdefault("show_eval_warnings", False)  # NaN/overflow is reported by our own status
     if jacobian is not None and name != "ipopt":
         opts.setdefault("jacobian_function", jacobian)
     try:

@@ -25,44 +25,11 @@ from .scheme import Scheme, as_scheme
 __all__ = ["Comparison", "compare", "differences", "oscillation", "solve_indirect_from_direct"]
 
 
-def _oscillation_index(y: np.ndarray) -> float:
-    """A first-version oscillation measure of a sampled trajectory, in [0, 1].
-
-    With the first differences d_n = y_{n+1} − y_n of each component,
-
-        index = 1 − Σ_n |d_n + d_{n+1}| / Σ_n (|d_n| + |d_{n+1}|),
-
-    the share of the total variation that alternates in sign from one step to the
-    next: 0 for a trajectory whose consecutive steps never reverse (a smooth curve
-    sampled finely gives O(1/N) from its few extrema), 1 for a pure sawtooth
-    (−1)^n.  Differences below 1e-9 of the component's range are round-off and
-    ignored.  The maximum over the components is returned; NaN for non-finite data.
-    Private: :mod:`ocpstab.oscillation` refines it.
-    """
-    y = np.asarray(y, dtype=float)
-    if y.ndim == 1:
-        y = y[:, None]
-    if not np.all(np.isfinite(y)):
-        return math.nan
-    if y.shape[0] < 3:
-        return 0.0
-    best = 0.0
-    for col in y.T:
-        d = np.diff(col)
-        span = float(np.ptp(col))
-        if span == 0.0:
-            continue
-        d = np.where(np.abs(d) > 1e-9 * span, d, 0.0)
-        total = np.sum(np.abs(d[:-1]) + np.abs(d[1:]))
-        if total == 0.0:
-            continue
-        best = max(best, float(1.0 - np.sum(np.abs(d[:-1] + d[1:])) / total))
-    return best
-
-
 def oscillation(result: Result) -> float:
-    """The oscillation index of a result: the largest over its x, u and λ (see `_oscillation_index`)."""
-    return max(_oscillation_index(result.x), _oscillation_index(result.u), _oscillation_index(result.lam))
+    """The oscillation index of a result (:func:`ocpstab.oscillation.oscillation_index`, the max over x, u, λ)."""
+    from .oscillation import oscillation_index
+
+    return float(oscillation_index(result).value)
 
 
 @dataclass(frozen=True)
@@ -78,7 +45,7 @@ class Comparison:
         costates reconstructed from the multipliers, :func:`ocpstab.direct.nodal_costates`,
         against the indirect λ), and ``cost`` (absolute difference of the discrete costs).
     oscillation : dict
-        ``{"indirect": float, "direct": float}``, the first-version oscillation index.
+        ``{"indirect": float, "direct": float}``, the oscillation index of :mod:`ocpstab.oscillation`.
     status : dict
         ``{"indirect": str, "direct": str}``, each method's status value.
     """

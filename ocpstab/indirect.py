@@ -241,7 +241,14 @@ def transcribe_indirect(
         return hit
     start = time.perf_counter()
     G, jac = _residual_and_jacobian(problem, N)
-    rf = make_rootfinder(solver, G, solver_options, jacobian=jac)
+    options = dict(solver_options or {})
+    if problem.is_linear_quadratic and solver in ("newton", "fast_newton"):
+        # One Newton step solves a linear system; a few more refine it.  Beyond that Newton
+        # only chases round-off (e.g. where the discrete problem is numerically singular).
+        options.setdefault("max_iter", 5)
+        if solver == "newton":
+            options.setdefault("line_search", False)  # nothing to search on a linear system
+    rf = make_rootfinder(solver, G, options, jacobian=jac)
     cost = _cost_function(problem, N)
     tr = IndirectTranscription(problem, N, G, rf, cost, solver, time.perf_counter() - start)
     with _CACHE_LOCK:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import csv
+import dataclasses
 import io
 import json
 import math
@@ -195,7 +196,13 @@ def nodal_result(method: str, result: Result) -> Result | None:
     """A result with nodal costates and the scheme whose equations it solves (for linearisation)."""
     if method == "indirect":
         return result
-    return None
+    from .direct import nodal_costates
+
+    try:
+        lam = nodal_costates(result)
+    except (KeyError, ValueError):
+        return None
+    return dataclasses.replace(result, lam=lam, t_lam=result.t.copy(), scheme=result.scheme.direct_pairing())
 
 
 @dataclass(frozen=True)
@@ -354,7 +361,7 @@ def _iterate(executor, columns: Sequence[_Column]) -> Iterable[list[dict[str, An
     from distributed import as_completed
 
     futures = executor.map(_run_column, list(columns), pure=False)
-    for fut in as_completed(futures):
+    for fut in as_completed(futures, loop=executor.loop):
         yield fut.result()
 
 
@@ -528,19 +535,21 @@ def to_csv(records: Sequence[Mapping[str, Any]]) -> str:
     return buf.getvalue()
 
 
-def theory_curves(spec: SweepSpec, problem: Problem, n: int = 60) -> list[dict[str, Any]]:
-    """Theoretical onset α(Δt) per method and τ, on a fine Δt grid (linear-quadratic models)."""
+def theory_curves(spec: SweepSpec, problem: Problem, n: int = 24) -> list[dict[str, Any]]:
+    """Theoretical onset α(Δt) per method and τ, on a Δt grid of `n` points (linear-quadratic models)."""
     from .stability import scheme_for, theoretical_onset
 
     values = problem.values(dict(spec.overrides))
     dts = np.geomspace(min(spec.grid.dts), max(spec.grid.dts), n)
-    lo, hi = min(spec.grid.alphas) * 1e-3, max(spec.grid.alphas) * 1e3
+    lo, hi = min(spec.grid.alphas) / 10, max(spec.grid.alphas) * 10
     curves = []
     for method in spec.methods:
         for tau in spec.taus:
             scheme = scheme_for(method, tau)
             onsets = [
-                theoretical_onset(problem, float(d), scheme, values, alpha_range=(lo, hi), rtol=1e-6).alpha
+                theoretical_onset(
+                    problem, float(d), scheme, values, alpha_range=(lo, hi), scan_factor=10**0.5, rtol=1e-4
+                ).alpha
                 for d in dts
             ]
             curves.append({"method": method, "tau": tau, "dt": dts.tolist(), "alpha": onsets})

@@ -604,11 +604,9 @@ def test_common_bad_input_of_planned_commands(tmp_path, capsys, command, case):
 
 @pytest.mark.skipif(importlib.util.find_spec("ocpstab.direct") is None, reason="ocpstab.direct is not there yet")
 def test_direct_failure_is_a_status(jelly):
-    # Spelling of the options as issue 3 is expected to take them (Ipopt options with the "ipopt." prefix):
-    # adjust to ocpstab.direct.solve_direct when it lands.
     from ocpstab.direct import solve_direct
 
-    r = solve_direct(jelly, 0.1, MP, {"alpha": 1e-2}, solver_options={"ipopt.max_iter": 0})
+    r = solve_direct(jelly, 0.1, MP, {"alpha": 1e-2}, ipopt_options={"max_iter": 0})
     assert r.success is False and r.status is not Status.SUCCESS and r.message
-    with pytest.raises(InputError):
-        solve_direct(jelly, 0.1, MP, {"alpha": 1e-2}, solver_options={"ipopt.no_such_option": 1})
+    with pytest.raises(InputError, match="no_such_option"):
+        solve_direct(jelly, 0.1, MP, {"alpha": 1e-2}, ipopt_options={"no_such_option": 1})

@@ -7,22 +7,11 @@ import pytest
 
 from ocpstab import MP, InputError, Scheme, solve_indirect
 from ocpstab.cli import main
-from ocpstab.compare import _oscillation_index, compare, solve_indirect_from_direct
+from ocpstab.compare import compare, solve_indirect_from_direct
 from ocpstab.direct import nodal_costates, solve_direct
+from ocpstab.oscillation import THRESHOLD
 
 from .nonlinear_models import pendulum
-
-
-def test_oscillation_index_on_known_signals():
-    n = np.arange(101)
-    assert _oscillation_index((-1.0) ** n) == pytest.approx(1.0)
-    assert _oscillation_index(np.linspace(0, 1, 101)) == 0.0
-    assert _oscillation_index(np.full(50, 3.0)) == 0.0
-    smooth = np.sin(np.linspace(0, np.pi, 201))  # one extremum: no alternating steps
-    assert _oscillation_index(smooth) < 0.02
-    mixed = np.linspace(0, 10, 101) + 0.5 * (-1.0) ** n  # ramp step 0.1 plus a sawtooth: d = 0.1 ∓ 1
-    assert _oscillation_index(mixed) == pytest.approx(1 - 0.2 / 2.0, abs=1e-12)  # |d + d'| = 0.2, |d|+|d'| = 2
-    assert np.isnan(_oscillation_index(np.array([0.0, np.nan, 1.0])))
 
 
 def test_compare_mp_agrees_and_reports_differences(jelly):
@@ -40,7 +29,7 @@ def test_compare_ie_shows_the_gap(jelly):
     c = compare(jelly, 0.1, 0.0, {"alpha": 3e-3})
     assert c.success
     assert c.diff["x"] > 1.0 and c.diff["cost"] > 0.1
-    assert c.oscillation["indirect"] > 0.3 > 1e-3 > c.oscillation["direct"]
+    assert c.oscillation["indirect"] > 100 * THRESHOLD and c.oscillation["direct"] == 0.0
 
 
 def test_indirect_from_direct_rescues_a_cold_failure():
@@ -104,8 +93,8 @@ def test_cli_compare_acceptance(capsys, tau):
         assert key in data["direct"] and key in data["indirect"]
     if tau == "0.5":
         assert data["indirect"]["success"] is True and data["diff"]["x"] < 1e-8
-    else:  # indirect iE at α = 1e-3, Δt = 0.1: both discrete modes decay, the system is singular
-        assert data["indirect"]["success"] is False and data["indirect"]["status"] == "solver_failed"
+    else:  # indirect iE at α = 1e-3, Δt = 0.1 (γΔt ≈ 3.2 > 2): the dichotomy is lost, flagged
+        assert data["indirect"]["success"] is False and data["indirect"]["status"] == "dichotomy_lost"
 
 
 def test_cli_compare_plot_and_text(capsys, tmp_path):

@@ -13,10 +13,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ocpstab import IE, MP, Problem, Scheme, quadratic_cost, solve_indirect
-from ocpstab.compare import oscillation
 from ocpstab.direct import nodal_costates, solve_direct
 from ocpstab.indirect import transcribe_indirect
 from ocpstab.models.jellyfish import alpha_threshold
+from ocpstab.oscillation import is_oscillatory
 
 from .nonlinear_models import pendulum
 
@@ -146,13 +146,13 @@ def test_direct_ie_does_not_oscillate_as_alpha_falls_while_indirect_ie_does(jell
     for alpha in ALPHAS:
         d = solve_direct(jelly, 0.1, IE, {"alpha": alpha})
         assert d.success, d.message
-        assert oscillation(d) < 1e-3, alpha
+        assert not is_oscillatory(d), alpha
         ex = jelly.exact(d.t, d.params)["x"]
         assert np.abs(d.x - ex).max() < 1.0  # first-order accurate, no spurious modes, at every α
         i = solve_indirect(jelly, 0.1, IE, {"alpha": alpha})
         if alpha > th:
-            assert i.success and oscillation(i) < 1e-3, alpha
+            assert i.success and not is_oscillatory(i), alpha
         elif i.success:
-            assert oscillation(i) > 0.3, alpha
+            assert is_oscillatory(i), alpha
         else:  # the indirect iE system is numerically singular here (both modes decay): no answer at all
             assert not np.all(np.isfinite(i.x)) or np.abs(i.x - ex).max() > 100

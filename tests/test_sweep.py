@@ -80,7 +80,7 @@ def test_sigkilled_cli_sweep_resumes_to_the_same_table(reference, tmp_path):
         "1",
         "--no-progress",
     ]
-    proc = subprocess.Popen(args, env=env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(args, env=env, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     resume_file = tmp_path / "phase.jsonl"
     deadline = time.time() + 60
     while time.time() < deadline and proc.poll() is None:
@@ -89,11 +89,13 @@ def test_sigkilled_cli_sweep_resumes_to_the_same_table(reference, tmp_path):
             break
         time.sleep(0.005)
     proc.wait()
+    killed = proc.returncode == -signal.SIGKILL
     written = len(resume_file.read_bytes().splitlines())
+    assert killed and 2 <= written < 31  # killed part way: header + some points, not all 30
     done = subprocess.run([*args, "--resume"], env=env, cwd=ROOT, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     data = json.loads((tmp_path / "phase.json").read_text())
-    assert written >= 2 and records_equal(data["records"], json.loads(json.dumps(list(reference.records))))
+    assert records_equal(data["records"], json.loads(json.dumps(list(reference.records))))
 
 
 def test_corrupt_resume_file_is_refused_naming_the_line_and_left_untouched(tmp_path):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .._io import save_figure, write_json
-from ._common import add_model_argument, add_point_arguments, resolve_point
+from ._common import add_model_argument, add_point_arguments, check_outputs, resolve_point
 from .solve import result_payload
 
 
@@ -29,6 +29,7 @@ def run(args: argparse.Namespace) -> int:
     from ..compare import compare
 
     point = resolve_point(args)
+    check_outputs(args)
     c = compare(point.problem, point.dt, point.scheme, point.values)
     if args.json:
         write_json(
