@@ -90,7 +90,8 @@ def plot_phase(records, curves=(), *, title: str | None = None):
     curves : sequence of dict
         Theory curves ``{"method", "tau", "dt": [...], "alpha": [...]}``; None entries are gaps.
     """
-    panels = sorted({(r["method"], float(r["tau"])) for r in records})
+    order = {"indirect": 0, "direct": 1}
+    panels = sorted({(r["method"], float(r["tau"])) for r in records}, key=lambda p: (order.get(p[0], 2), -p[1]))
     n = max(1, len(panels))
     cols = min(2, n)
     rows = (n + cols - 1) // cols
