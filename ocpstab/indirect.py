@@ -192,9 +192,20 @@ def transcribe_indirect(
 
 
 # ---------------------------------------------------------------------- solving
-def _guess_vector(tr: IndirectTranscription, guess: Any) -> np.ndarray:
+def _default_guess(tr: IndirectTranscription, P: np.ndarray) -> np.ndarray:
+    """The initial state x0(p) held over the horizon, zero costates and controls.
+
+    Zero states would put a nonlinear model at a singular point (the pendulum's spring
+    length l = 0 gives NaN); the held initial state is where the trajectory starts.
+    """
+    nx, N = tr.problem.nx, tr.N
+    x0 = np.asarray(tr.problem.functions["x0"](P[3:]), dtype=float).ravel()
+    return tr.pack(np.tile(x0, (N + 1, 1)), np.zeros((N + 1, nx)), np.zeros((N, tr.problem.nu)))
+
+
+def _guess_vector(tr: IndirectTranscription, guess: Any, P: np.ndarray) -> np.ndarray:
     if guess is None:
-        return np.zeros(tr.size)
+        return _default_guess(tr, P)
     if isinstance(guess, Result):
         lam = guess.lam
         if lam.shape[0] != tr.N + 1:  # direct costates live at τ-points: no nodal guess
@@ -291,12 +302,14 @@ def solve_indirect(
     guess : Result, mapping or array, optional
         Initial guess: a result of the same N (its nodal costates are used when it has
         them), a mapping with ``x``, ``lam``, ``u``, or the raw unknown vector.
-        Zero by default.
+        By default x0(p) held constant, zero costates and controls.
     continuation : "auto", sequence of float or None
         Continuation in α.  ``"auto"`` (default): solve directly and, only if that
         fails, walk α down from max(1, 100 α) in half-decade steps, each solve
         warm-started from the previous one (halving a step that fails).  A sequence
         gives the α path explicitly (the target α is appended).  None: one attempt.
+        Without `guess`, every solve starts from the initial state x0(p) held over
+        the horizon with zero costates and controls.
     solver : {"newton", "fast_newton", "kinsol", "ipopt"}
     solver_options : mapping, optional
     tol : float
@@ -316,9 +329,9 @@ def solve_indirect(
     built_before = (id(problem), N, solver, json.dumps(solver_options or {}, sort_keys=True, default=str)) in _CACHE
     tr = transcribe_indirect(problem, N, solver=solver, solver_options=solver_options)
     build_s = 0.0 if built_before else tr.build_s
-    w0 = _guess_vector(tr, guess)
     alpha = values["alpha"]
     P = tr.parameters(dt, scheme, values)
+    w0 = _guess_vector(tr, guess, P)
     attempts = [_attempt(tr, w0, P)]
     path_done: list[float] = []
     final = attempts[-1]

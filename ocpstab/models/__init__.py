@@ -10,11 +10,12 @@ from pathlib import Path
 from ..errors import ModelError
 from ..problem import Problem
 from .jellyfish import jellyfish, jellyfish_exact
+from .pendulum import pendulum
 
-__all__ = ["MODELS", "jellyfish", "jellyfish_exact", "load_model"]
+__all__ = ["MODELS", "jellyfish", "jellyfish_exact", "load_model", "pendulum"]
 
 #: Factories of the built-in models, by the name the command line uses.
-MODELS: dict[str, Callable[[], Problem]] = {"jellyfish": jellyfish}
+MODELS: dict[str, Callable[[], Problem]] = {"jellyfish": jellyfish, "pendulum": pendulum}
 
 _LOADED: dict[str, Problem] = {}
 
