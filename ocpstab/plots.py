@@ -12,7 +12,7 @@ import numpy as np
 
 from .result import Result
 
-__all__ = ["plot_solutions"]
+__all__ = ["plot_pendulum_fig4", "plot_solutions"]
 
 
 def plot_solutions(results: Sequence[Result], *, exact: bool = True, title: str | None = None):
@@ -62,5 +62,47 @@ def plot_solutions(results: Sequence[Result], *, exact: bool = True, title: str 
     axes[0].legend(fontsize=8, loc="best")
     axes[-1].set_xlabel("t")
     fig.suptitle(title or f"{first.model}: α = {first.alpha:g}, Δt = {first.dt:g}")
+    fig.tight_layout()
+    return fig
+
+
+def plot_pendulum_fig4(data: dict):
+    """Fig. 4: the pendulum's x₁(t), u(t) and y₂(t) for each α, MP, indirect (and direct).
+
+    Parameters
+    ----------
+    data : dict
+        The output of :func:`ocpstab.pendulum_study.fig4_data`.
+    """
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for c, color in zip(data["curves"], colors):
+        ind = c["indirect"]
+        label = f"α = {c['alpha']:g}"
+        for ax, key, tkey in ((axes[0], "x1", "t"), (axes[2], "y2", "t")):
+            if "reference" in c:
+                ax.plot(c["reference"][tkey], c["reference"][key], "-", color=color, lw=0.8, alpha=0.45)
+            ax.plot(ind[tkey], ind[key], "o-", color=color, ms=3.5, lw=1.2, label=f"{label}, indirect")
+            if "direct" in c:
+                ax.plot(c["direct"][tkey], c["direct"][key], "x", color="k", ms=5, mew=0.8)
+        if "reference" in c:
+            axes[1].plot(c["reference"]["t_u"], c["reference"]["u"], "-", color=color, lw=0.8, alpha=0.45)
+        axes[1].plot(ind["t_u"], ind["u"], "o-", color=color, ms=3.5, lw=1.2, label=label)
+        if "direct" in c:
+            axes[1].plot(c["direct"]["t_u"], c["direct"]["u"], "x", color="k", ms=5, mew=0.8)
+    coarse = np.concatenate([c["indirect"]["u"] for c in data["curves"]])
+    if coarse.size and np.all(np.isfinite(coarse)):
+        pad = 0.15 * (coarse.max() - coarse.min() + 1e-12)
+        axes[1].set_ylim(coarse.min() - pad, coarse.max() + pad)  # the fine grid's initial spike is clipped
+    axes[2].axhline(data["params"]["xt"], color="k", ls=":", lw=1, label="target x_t")
+    for ax, name in zip(axes, ("x₁ (mass 1)", "u = ẋ₁", "y₂ (mass 2)")):
+        ax.set_xlabel("t")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    ref = next((c["reference"]["dt"] for c in data["curves"] if "reference" in c), None)
+    extra = "; black ×: direct" if any("direct" in c for c in data["curves"]) else ""
+    extra += f"; thin: Δt = {ref:g}" if ref else ""
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"Elastic inverted pendulum, MP, Δt = {data['dt']:g} (dots: indirect{extra})")
     fig.tight_layout()
     return fig

@@ -60,8 +60,8 @@ def pendulum() -> Problem:
     u = ca.SX.sym("u")
     m1, m2, k, a, lo, xt, alpha, T = (ca.SX.sym(n) for n in ("m1", "m2", "k", "a", "lo", "xt", "alpha", "T"))
     x1o, x2o, y2o, vx2o, vy2o = (ca.SX.sym(n + "o") for n in names)
-    l = spring_length(x1, x2, y2)
-    tension = k * (l - lo) / l  # spring force on mass 2 is −tension · (x₂ − x₁, y₂)
+    length = spring_length(x1, x2, y2)
+    tension = k * (length - lo) / length  # spring force on mass 2 is −tension · (x₂ − x₁, y₂)
     dynamics = ca.vertcat(u, vx, vy, -tension * (x2 - x1) / m2, -tension * y2 / m2 - a)
     return Problem.define(
         name="pendulum",
