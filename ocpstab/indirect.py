@@ -276,6 +276,10 @@ def _continuation_path(alpha: float, path: Sequence[float] | str | None) -> list
     return [v for v in values if v != alpha]
 
 
+#: Options of the Ipopt fallback of ``continuation="auto"`` (bounded effort).
+_FALLBACK_OPTIONS = {"nlpsol_options": {"ipopt.max_iter": 200}}
+
+
 def solve_indirect(
     problem: Problem,
     dt: float,
@@ -306,7 +310,9 @@ def solve_indirect(
     continuation : "auto", sequence of float or None
         Continuation in α.  ``"auto"`` (default): solve directly and, only if that
         fails, walk α down from max(1, 100 α) in half-decade steps, each solve
-        warm-started from the previous one (halving a step that fails).  A sequence
+        warm-started from the previous one (halving a step that fails, at most six
+        times per step and 4 × steps + 24 attempts in all); if that fails too, Ipopt as the rootfinder from the initial
+        guess, polished by `solver` (``stats["fallback"] = "ipopt"``).  A sequence
         gives the α path explicitly (the target α is appended).  None: one attempt.
         Without `guess`, every solve starts from the initial state x0(p) held over
         the horizon with zero costates and controls.
@@ -337,7 +343,7 @@ def solve_indirect(
     final = attempts[-1]
     # Newton is exact in one step on a linear-quadratic problem: continuation cannot help.
     if not _accepted(final, tol) and continuation is not None and not tr.problem.is_linear_quadratic:
-        path = _continuation_path(alpha, continuation) + [alpha]
+        path = [*_continuation_path(alpha, continuation), alpha]
         w = w0
         prev_alpha = None
         queue = list(path)
@@ -351,13 +357,29 @@ def solve_indirect(
                 path_done.append(a)
                 prev_alpha = a
                 queue.pop(0)
+                splits = 0
                 continue
-            if prev_alpha is None or splits >= 8:
+            # at most 6 halvings of one continuation step, and a bounded total effort
+            if prev_alpha is None or splits >= 6 or len(attempts) > 4 * len(path) + 24:
                 break
             splits += 1
             queue.insert(0, math.sqrt(prev_alpha * a))
         final = attempts[-1] if path_done and path_done[-1] == alpha else final
-    return _result(tr, final, P, scheme, values, dt, build_s, attempts, path_done, tol)
+    fallback = None
+    if not _accepted(final, tol) and continuation == "auto" and solver != "ipopt" and not problem.is_linear_quadratic:
+        # Last resort: Ipopt as the rootfinder (robust far from the solution), then polish with `solver`.
+        ipopt = transcribe_indirect(problem, N, solver="ipopt", solver_options=_FALLBACK_OPTIONS)
+        rough = _attempt(ipopt, w0, P)
+        attempts.append(rough)
+        if math.isfinite(rough.residual):
+            polished = _attempt(tr, rough.w, P)
+            attempts.append(polished)
+            if _accepted(polished, tol):
+                final, fallback = polished, "ipopt"
+    result = _result(tr, final, P, scheme, values, dt, build_s, attempts, path_done, tol)
+    if fallback is not None:
+        result.stats["fallback"] = fallback
+    return result
 
 
 def _result(

@@ -37,8 +37,8 @@ are the step-to-step alternation of a negative eigenvalue.  The observed onset i
 largest α at which x₁ or u zigzags.
 
 **Oscillation index** (a graded measure, for the ordering in α):
-I(y) = Σ|Δ³y| / (4 Σ|Δy|) ∈ [0, 1]: the total variation of the second differences
-relative to (four times) the total variation of y.  It is 1 for a pure alternation
+I(y) = mean|Δ³y| / (4 mean|Δy|), clipped to [0, 1]: the total variation of the second
+differences relative to (four times) the total variation of y, per difference.  It is 1 for a pure alternation
 (−1)ⁿ and O((Δt/ℓ)²) for a curve that varies on a time scale ℓ ≫ Δt.
 """
 
@@ -81,7 +81,7 @@ DirectSolver = Callable[[Problem, float, Scheme, Mapping[str, float]], Result]
 
 # ------------------------------------------------------------------ measures
 def oscillation_index(y: np.ndarray, floor: float = 1e-12) -> float:
-    """I(y) = Σ|Δ³y| / (4 Σ|Δy|), in [0, 1]; 0 for a (numerically) constant y.
+    """I(y) = mean|Δ³y| / (4 mean|Δy|), clipped to [0, 1]; 0 for a (numerically) constant y.
 
     Parameters
     ----------
@@ -96,7 +96,7 @@ def oscillation_index(y: np.ndarray, floor: float = 1e-12) -> float:
     tv = float(np.abs(np.diff(y)).sum())
     if tv <= floor * max(1.0, float(np.abs(y).max())):
         return 0.0
-    return float(np.abs(np.diff(y, 3)).sum() / (4.0 * tv))
+    return min(1.0, float(np.abs(np.diff(y, 3)).mean() / (4.0 * np.abs(np.diff(y)).mean())))
 
 
 def zigzag_count(y: np.ndarray, floor: float = 1e-6) -> int:

@@ -1,0 +1,323 @@
+"""The elastic inverted pendulum (paper Sec. 4), checked against equations written out by hand here."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ocpstab import MP, Scheme, solve_indirect
+from ocpstab.models import MODELS, jellyfish, pendulum
+from ocpstab.pendulum_study import (
+    fig4_data,
+    onset_study,
+    oscillation_index,
+    transfer_matrices,
+    zigzag_count,
+)
+
+PAR = {"m2": 1.0, "k": 1.0, "a": 1.0, "lo": 3.0, "xt": 2.0}
+X0 = np.array([0.0, 0.3, 1.0, 0.0, 0.0])
+ALPHAS = (1e-2, 1e-3, 1e-4)
+OFFSET = np.array([0, 0.3, 1.5, 0, 0])  # keeps random test points away from the spring's l = 0
+
+
+@pytest.fixture(scope="module")
+def pend():
+    return pendulum()
+
+
+# ---------------------------------------------------------------- hand-written model
+def f_hand(x, u, m2=1.0, k=1.0, a=1.0, lo=3.0):
+    """Newton's law for mass 2 with mass 1 at (x1, 0) moving at velocity u; rows are states (5, n)."""
+    x1, x2, y2, vx, vy = x
+    dx = x2 - x1
+    length = np.sqrt(dx**2 + y2**2)
+    c = k * (length - lo) / length
+    return np.array([u, vx, vy, -c * dx / m2, -c * y2 / m2 - a])
+
+
+def grad_hand(x, u, lam, alpha, m2=1.0, k=1.0, a=1.0, lo=3.0, xt=2.0):
+    """∇ₓH and ∇ᵤH of H = ½ (y2 − xt)² + α/2 u² + λᵀf, derived by hand."""
+    x1, x2, y2 = x[0], x[1], x[2]
+    dx = x2 - x1
+    length = np.sqrt(dx**2 + y2**2)
+    c = k * (length - lo) / length
+    s = k * lo / length**3  # ∂c/∂q = s q for q = (dx, y2)
+    # spring force on mass 2: F = −c q / m2, ∂F/∂q = −(c I + s q qᵀ) / m2
+    dFx_ddx, dFx_dy = -(c + s * dx * dx) / m2, -(s * dx * y2) / m2
+    dFy_ddx, dFy_dy = -(s * y2 * dx) / m2, -(c + s * y2 * y2) / m2
+    l4, l5 = lam[3], lam[4]
+    hx = np.array(
+        [
+            -(l4 * dFx_ddx + l5 * dFy_ddx),  # ∂dx/∂x1 = −1
+            l4 * dFx_ddx + l5 * dFy_ddx,
+            (y2 - xt) + l4 * dFx_dy + l5 * dFy_dy,
+            lam[1],
+            lam[2],
+        ]
+    )
+    hu = alpha * u + lam[0]
+    return hx, hu
+
+
+def mp_residual(r, alpha):
+    """Max-norm residual of Eq. 6 with τ = ½, and of the boundary conditions, by hand."""
+    x, lam, u, dt = r.x.T, r.lam.T, r.u[:, 0], r.dt
+    xm, lm = 0.5 * (x[:, 1:] + x[:, :-1]), 0.5 * (lam[:, 1:] + lam[:, :-1])
+    hx, hu = grad_hand(xm, u, lm, alpha)
+    adj = (lam[:, :-1] - lam[:, 1:]) / dt - hx
+    state = (x[:, 1:] - x[:, :-1]) / dt - f_hand(xm, u)
+    bc = np.concatenate([x[:, 0] - X0, lam[:, -1]])
+    return max(np.abs(adj).max(), np.abs(state).max(), np.abs(hu).max(), np.abs(bc).max())
+
+
+def test_hand_gradients_match_finite_differences():
+    rng = np.random.default_rng(0)
+    x, lam, u, alpha = rng.normal(size=5) + OFFSET, rng.normal(size=5), 0.7, 1e-2
+
+    def H(x, u):
+        return 0.5 * (x[2] - 2.0) ** 2 + 0.5 * alpha * u**2 + lam @ f_hand(x, u)
+
+    hx, hu = grad_hand(x, u, lam, alpha)
+    e = 1e-6
+    fd = np.array([(H(x + e * np.eye(5)[i], u) - H(x - e * np.eye(5)[i], u)) / (2 * e) for i in range(5)])
+    assert np.allclose(hx, fd, atol=1e-8)
+    assert hu == pytest.approx((H(x, u + e) - H(x, u - e)) / (2 * e), abs=1e-8)
+
+
+def test_model_is_registered_and_matches_hand_dynamics(pend):
+    assert MODELS["pendulum"]().name == "pendulum"
+    values = pend.values()
+    assert {n: values[n] for n in PAR} == PAR
+    assert (values["m1"], values["T"], values["alpha"]) == (1.0, 4.0, 1e-2)
+    p = pend.parameter_vector(values)
+    assert np.allclose(np.asarray(pend.functions["x0"](p)).ravel(), X0)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        x, u = rng.normal(size=5) + OFFSET, rng.normal()
+        assert np.allclose(np.asarray(pend.functions["f"](x, u, p)).ravel(), f_hand(x, u), atol=1e-14)
+    # m1 does not enter the dynamics (mass 1 is kinematically driven by u)
+    p2 = pend.parameter_vector(pend.values({"m1": 7.0}))
+    assert np.allclose(np.asarray(pend.functions["f"](x, u, p2)), np.asarray(pend.functions["f"](x, u, p)))
+
+
+def test_default_rest_length_makes_upright_at_target_static(pend):
+    p = pend.parameter_vector(pend.values())
+    for x1 in (-1.0, 0.0, 2.5):
+        xe = [x1, x1, 2.0, 0.0, 0.0]
+        assert np.allclose(np.asarray(pend.functions["f"](xe, 0.0, p)).ravel(), 0.0, atol=1e-15)
+
+
+def test_frozen_control_conserves_energy_of_mass_2(pend):
+    """u = 0: mass 1 fixed, mass 2 on the spring under gravity is conservative (fine RK4)."""
+    p = pend.parameter_vector(pend.values())
+    f = pend.functions["f"]
+
+    def rhs(x):
+        return np.asarray(f(x, 0.0, p)).ravel()
+
+    def energy(x):
+        x1, x2, y2, vx, vy = x
+        length = np.hypot(x2 - x1, y2)
+        return 0.5 * (vx**2 + vy**2) + 0.5 * (length - 3.0) ** 2 + y2
+
+    x = np.array([0.0, 0.3, 1.0, 0.0, 0.0])
+    h, E0, drift = 1e-3, energy(x), 0.0
+    for _ in range(2000):  # t in [0, 2]
+        k1 = rhs(x)
+        k2 = rhs(x + h / 2 * k1)
+        k3 = rhs(x + h / 2 * k2)
+        k4 = rhs(x + h * k3)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        drift = max(drift, abs(energy(x) - E0))
+    assert x[0] == 0.0  # mass 1 did not move
+    assert abs(x[2] - 1.0) > 0.5  # and mass 2 did (the check is not vacuous)
+    assert drift < 1e-9 * max(1.0, abs(E0))
+
+
+# ---------------------------------------------------------------- indirect MP
+@pytest.mark.parametrize("alpha", ALPHAS)
+def test_indirect_mp_converges_and_satisfies_eq6(pend, alpha):
+    r = solve_indirect(pend, 0.2, MP, {"alpha": alpha})
+    assert r.success, r.message
+    assert r.residual <= 1e-8
+    assert mp_residual(r, alpha) <= 1e-8
+
+
+@pytest.mark.parametrize("alpha", ALPHAS)
+def test_indirect_mp_converges_with_continuation_too(pend, alpha):
+    """Walking α down from 1 in quarter decades (each solve warm-started) reaches the same solution."""
+    path = list(np.geomspace(1.0, alpha, 1 + round(4 * np.log10(1 / alpha))))
+    guess = None
+    for a in path:
+        r = solve_indirect(pend, 0.2, MP, {"alpha": float(a)}, guess=guess, continuation=None)
+        assert r.success, (a, r.message)
+        guess = r
+    direct_hit = solve_indirect(pend, 0.2, MP, {"alpha": alpha})
+    assert np.abs(r.x - direct_hit.x).max() < 1e-8
+    assert mp_residual(r, alpha) <= 1e-8
+
+
+def tv2(y):
+    """Total variation of the second differences relative to the range."""
+    return np.abs(np.diff(y, 2)).sum() / np.ptp(y)
+
+
+def test_oscillation_of_x1_and_u_grows_as_alpha_falls(pend):
+    rs = [solve_indirect(pend, 0.2, MP, {"alpha": a}) for a in ALPHAS]
+    assert all(r.success for r in rs)
+    for series in (lambda r: r.x[:, 0], lambda r: r.u[:, 0]):
+        m = [tv2(series(r)) for r in rs]
+        assert m[0] < m[1] < m[2], m
+        idx = [oscillation_index(series(r)) for r in rs]
+        assert idx[0] < idx[1] < idx[2], idx
+    # the paper's pattern: smooth at 1e-2, oscillating (adjacent extrema) at 1e-4
+    assert zigzag_count(rs[0].x[:, 0]) == 0 and zigzag_count(rs[0].u[:, 0]) == 0
+    assert zigzag_count(rs[2].x[:, 0]) > 0 and zigzag_count(rs[2].u[:, 0]) > 0
+
+
+def test_oscillation_measures_on_known_signals():
+    n = np.arange(41)
+    assert oscillation_index((-1.0) ** n) == pytest.approx(1.0)
+    t = np.linspace(0, 1, 401)
+    assert oscillation_index(np.sin(2 * np.pi * t)) < (2 * np.pi / 400) ** 2
+    assert oscillation_index(np.ones(10)) == 0.0
+    assert zigzag_count(np.sin(2 * np.pi * t)) == 0
+    assert zigzag_count(np.array([0, 1, 0, 1, 0.0])) == 2
+    assert zigzag_count(1.0 + 1e-9 * (-1.0) ** n + t[:41]) == 0  # below the noise floor
+
+
+def _errors(solve, dts, ref_dt, alpha):
+    ref = solve(ref_dt, alpha)
+    assert ref.success
+    errors = []
+    for dt in dts:
+        r = solve(dt, alpha)
+        assert r.success, r.message
+        stride = round(dt / ref_dt)
+        assert np.allclose(r.t, ref.t[::stride])
+        errors.append(np.abs(r.x - ref.x[::stride]).max())
+    return errors
+
+
+DTS = np.array([0.2, 0.1, 0.05, 0.025])
+
+
+def test_indirect_mp_converges_at_order_two(pend):
+    errors = _errors(lambda dt, a: solve_indirect(pend, float(dt), MP, {"alpha": a}), DTS, 0.003125, 1e-2)
+    slope = np.polyfit(np.log(DTS), np.log(errors), 1)[0]
+    assert slope == pytest.approx(2.0, abs=0.15)
+
+
+# ---------------------------------------------------------------- direct MP
+def direct_mp_by_hand(dt, alpha, N):
+    """The direct MP NLP written out here (Python loop, hand-written f), solved by Ipopt."""
+    X = ca.MX.sym("X", 5, N + 1)
+    U = ca.MX.sym("U", 1, N)
+    J, g = 0, [X[:, 0] - X0]
+    for n in range(N):
+        xm = 0.5 * (X[:, n] + X[:, n + 1])
+        x1, x2, y2, vx, vy = (xm[i] for i in range(5))
+        length = ca.sqrt((x2 - x1) ** 2 + y2**2)
+        c = (length - 3.0) / length
+        fm = ca.vertcat(U[n], vx, vy, -c * (x2 - x1), -c * y2 - 1.0)
+        g.append(X[:, n + 1] - X[:, n] - dt * fm)
+        J += dt * (0.5 * (y2 - 2.0) ** 2 + 0.5 * alpha * U[n] ** 2)
+    w = ca.vertcat(ca.vec(X), ca.vec(U))
+    opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-12}
+    S = ca.nlpsol("S", "ipopt", {"x": w, "f": J, "g": ca.vertcat(*g)}, opts)
+    w0 = np.concatenate([np.tile(X0, N + 1), np.zeros(N)])
+    sol = S(x0=w0, lbg=0, ubg=0)
+    assert S.stats()["success"]
+    wv = np.asarray(sol["x"]).ravel()
+    return wv[: 5 * (N + 1)].reshape(N + 1, 5), wv[5 * (N + 1) :]
+
+
+@pytest.mark.parametrize("alpha", ALPHAS)
+def test_hand_direct_mp_equals_indirect_mp(pend, alpha):
+    """τ = ½: the direct NLP's solution solves the indirect MP equations (nonlinear model)."""
+    x, u = direct_mp_by_hand(0.2, alpha, 20)
+    r = solve_indirect(pend, 0.2, MP, {"alpha": alpha})
+    assert np.abs(x - r.x).max() < 1e-8
+    assert np.abs(u - r.u[:, 0]).max() < 1e-7
+
+
+@pytest.mark.parametrize("alpha", ALPHAS)
+def test_direct_mp_agrees_with_indirect_mp(pend, alpha):
+    direct = pytest.importorskip("ocpstab.direct")
+    d = direct.solve_direct(pend, 0.2, MP, {"alpha": alpha})
+    r = solve_indirect(pend, 0.2, MP, {"alpha": alpha})
+    assert d.success, d.message
+    assert np.abs(d.x - r.x).max() < 1e-8
+    assert np.abs(d.u - r.u).max() < 1e-7
+    # MP costates: the multiplier of step n is λ at its τ-point, i.e. the nodal average
+    assert np.abs(d.lam - np.stack([np.interp(d.t_lam, r.t, r.lam[:, i]) for i in range(5)], 1)).max() < 1e-7
+
+
+def test_direct_mp_converges_at_order_two(pend):
+    direct = pytest.importorskip("ocpstab.direct")
+    errors = _errors(lambda dt, a: direct.solve_direct(pend, float(dt), MP, {"alpha": a}), DTS, 0.003125, 1e-2)
+    slope = np.polyfit(np.log(DTS), np.log(errors), 1)[0]
+    assert slope == pytest.approx(2.0, abs=0.15)
+
+
+def test_partitioned_mp_is_mp(pend):
+    """The direct pairing of MP, Scheme(½, 1 − ½), is MP itself (the stand-in while direct is absent)."""
+    a = solve_indirect(pend, 0.2, Scheme(0.5, 0.5), {"alpha": 1e-3})
+    b = solve_indirect(pend, 0.2, MP.direct_pairing(), {"alpha": 1e-3})
+    assert np.array_equal(a.x, b.x) and MP.direct_pairing() == Scheme(0.5, 0.5)
+
+
+# ---------------------------------------------------------------- linearisation and onset
+def test_transfer_matrix_is_the_papers_A_on_the_jellyfish():
+    jelly = jellyfish()
+    dt, alpha = 0.1, 1e-2
+    r = solve_indirect(jelly, dt, MP, {"alpha": alpha})
+    p, q, s = 1 + 2 / dt, 1 - 2 / dt, 1 / alpha  # Eq. 14 with m = b = 1
+    A = -1 / (s + p * q) * np.array([[s + q * q, -s * (p - q)], [-(p - q), s + p * p]])
+    M = transfer_matrices(jelly, r)
+    assert np.abs(M - A).max() < 1e-10 * np.abs(A).max()
+
+
+def test_pendulum_transfer_matrices_are_symplectic(pend):
+    """MP is a symplectic map: every linearised step has det M = 1 and MᵀΩM = Ω."""
+    r = solve_indirect(pend, 0.2, MP, {"alpha": 1e-3})
+    M = transfer_matrices(pend, r)
+    omega = np.block([[np.zeros((5, 5)), np.eye(5)], [-np.eye(5), np.zeros((5, 5))]])
+    for Mn in M:
+        assert np.abs(Mn.T @ omega @ Mn - omega).max() < 1e-8 * np.abs(Mn).max() ** 2
+
+
+def test_predicted_onset_is_the_closed_form_on_the_jellyfish():
+    dt = 0.1
+    out = onset_study(dt, alpha_range=(1e-4, 1e-1), points=7, rtol=1e-3, problem=jellyfish())
+    theory = (dt / 2) ** 2 / (1 - (dt / 2) ** 2)  # α_th,MP, m = b = 1
+    lo, hi = out["predicted"].bracket
+    assert lo <= theory * (1 + 1e-9) and theory <= hi * (1 + 1e-9)
+
+
+def test_pendulum_onsets_bracket_the_papers_pattern(pend):
+    out = onset_study(0.2, points=13)
+    pred, obs = out["predicted"].alpha, out["observed"].alpha
+    assert pred is not None and obs is not None
+    # smooth at 1e-2 (above the observed onset), oscillating at 1e-4 and 1e-3 (below it)
+    assert 1e-3 < obs < 1e-2
+    assert obs <= pred
+    lo, hi = out["observed"].bracket
+    above = solve_indirect(pend, 0.2, MP, {"alpha": hi})
+    below = solve_indirect(pend, 0.2, MP, {"alpha": lo})
+    zig = [max(zigzag_count(r.x[:, 0]), zigzag_count(r.u[:, 0])) for r in (above, below)]
+    assert zig[0] == 0 and zig[1] > 0
+
+
+def test_fig4_data_uses_the_given_direct_solver(pend):
+    calls = []
+
+    def fake_direct(problem, dt, scheme, params):
+        calls.append(scheme)
+        return solve_indirect(problem, dt, scheme.direct_pairing(), params)
+
+    data = fig4_data(solve_direct=fake_direct, reference_dt=None)
+    assert [c["alpha"] for c in data["curves"]] == list(ALPHAS) and len(calls) == 3
+    for c in data["curves"]:
+        assert c["indirect"]["success"] and c["direct"]["success"]
+        assert c["diff_direct_indirect"]["x"] < 1e-10
