@@ -9,6 +9,8 @@ Functions the reproduction calls:
   along a computed trajectory;
 - :func:`onset_study`: the predicted onset α (from the linearisation) against the observed
   one (from the trajectories), by a sweep in α refined by bisection;
+- :func:`onset_table`: those onsets for several Δt beside the paper's α_th ~ O(Δt²) rule;
+- :func:`convergence_study`: the error against a fine grid and its slope in Δt;
 - :func:`pendulum_study`: all of the above with timings.
 
 Notes
@@ -64,8 +66,10 @@ from .scheme import MP, Scheme
 __all__ = [
     "FIG4_ALPHAS",
     "Onset",
+    "convergence_study",
     "fig4_data",
     "onset_study",
+    "onset_table",
     "oscillation_index",
     "pendulum_study",
     "transfer_eigenvalues",
@@ -363,6 +367,76 @@ def _bisect(grid, probe, test, rtol, text, last) -> Onset:
     return Onset(math.sqrt(above * below), (below, above), text)
 
 
+def onset_table(
+    dts: Sequence[float] = (0.4, 0.2, 0.1, 0.05),
+    params: Mapping[str, float] | None = None,
+    *,
+    alpha_range: tuple[float, float] = (1e-4, 1e-1),
+    points: int = 13,
+    problem: Problem | None = None,
+) -> list[dict[str, Any]]:
+    """Predicted, sustained-predicted and observed onset α per Δt, beside the paper's O(Δt²) rule.
+
+    Returns
+    -------
+    list of dict
+        Per Δt: ``dt``, ``predicted``, ``predicted_sustained``, ``observed`` (α or None),
+        their brackets, ``paper_rule`` and ``solves``.
+    """
+    problem = problem or pendulum()
+    rows = []
+    for dt in dts:
+        o = onset_study(float(dt), params, alpha_range=alpha_range, points=points, problem=problem)
+        row: dict[str, Any] = {"dt": float(dt), "paper_rule": o["paper_rule"], "solves": o["solves"]}
+        for key in ("predicted", "predicted_sustained", "observed"):
+            row[key] = o[key].alpha
+            row[key + "_bracket"] = list(o[key].bracket) if o[key].bracket else None
+        rows.append(row)
+    return rows
+
+
+def convergence_study(
+    alpha: float = 1e-2,
+    dts: Sequence[float] = (0.2, 0.1, 0.05, 0.025),
+    ref_dt: float = 0.003125,
+    params: Mapping[str, float] | None = None,
+    *,
+    solve_direct: DirectSolver | None = None,
+    problem: Problem | None = None,
+) -> dict[str, Any]:
+    """Max error of the states at the common nodes against a fine-grid solution, and its slope in Δt.
+
+    Each Δt must be a multiple of `ref_dt` so the coarse nodes are fine nodes.  The slope
+    is the least-squares fit of log(error) on log(Δt) (2 expected for MP).
+
+    Returns
+    -------
+    dict
+        ``alpha``, ``dts``, ``ref_dt`` and per method (``indirect``, and ``direct`` when
+        given) ``errors`` and ``slope`` (None if a solve failed).
+    """
+    problem = problem or pendulum()
+    values = {**dict(params or {}), "alpha": float(alpha)}
+    solvers: dict[str, Callable[[float], Result]] = {"indirect": lambda dt: solve_indirect(problem, dt, MP, values)}
+    if solve_direct is not None:
+        solvers["direct"] = lambda dt: solve_direct(problem, dt, MP, values)
+    out: dict[str, Any] = {"alpha": float(alpha), "dts": [float(d) for d in dts], "ref_dt": float(ref_dt)}
+    for name, solve in solvers.items():
+        ref = solve(float(ref_dt))
+        errors: list[float] = []
+        for dt in dts:
+            stride = round(dt / ref_dt)
+            if abs(stride * ref_dt - dt) > 1e-9 * dt:
+                raise InputError(f"`dts`: {dt:g} is not a multiple of `ref_dt` = {ref_dt:g}")
+            r = solve(float(dt))
+            ok = r.success and ref.success
+            errors.append(float(np.max(np.abs(r.x - ref.x[::stride]))) if ok else math.nan)
+        good = all(math.isfinite(e) and e > 0 for e in errors)
+        slope = float(np.polyfit(np.log(dts), np.log(errors), 1)[0]) if good else None
+        out[name] = {"errors": errors, "slope": slope, "reference_success": ref.success}
+    return out
+
+
 # ------------------------------------------------------------------ all
 def pendulum_study(
     *,
@@ -370,14 +444,17 @@ def pendulum_study(
     params: Mapping[str, float] | None = None,
     solve_direct: DirectSolver | None = None,
     onset_points: int = 13,
+    onset_dts: Sequence[float] = (0.4, 0.2, 0.1, 0.05),
 ) -> dict[str, Any]:
-    """Fig. 4 data, the oscillation measures per α and the predicted versus observed onset, timed.
+    """Fig. 4 data, oscillation measures, onsets (at `dt` and per Δt) and convergence, timed.
 
     Returns
     -------
     dict
         ``fig4`` (see :func:`fig4_data`), ``onset`` (see :func:`onset_study`, with the
-        Onsets as dicts) and ``timing`` {fig4_s, onset_s}.
+        Onsets as dicts), ``onset_table`` (see :func:`onset_table`), ``convergence``
+        (see :func:`convergence_study`) and ``timing`` {fig4_s, onset_s, onset_table_s,
+        convergence_s, total_s}.
     """
     problem = pendulum()
     t0 = time.perf_counter()
@@ -385,7 +462,13 @@ def pendulum_study(
     t1 = time.perf_counter()
     onset = onset_study(dt, params, points=onset_points, problem=problem)
     t2 = time.perf_counter()
+    table = onset_table(onset_dts, params, problem=problem) if onset_dts else []
+    t3 = time.perf_counter()
+    conv = convergence_study(params=params, solve_direct=solve_direct, problem=problem)
+    t4 = time.perf_counter()
     for key in ("predicted", "predicted_sustained", "observed"):
         o = onset[key]
         onset[key] = {"alpha": o.alpha, "bracket": list(o.bracket) if o.bracket else None, "criterion": o.criterion}
-    return {"fig4": fig4, "onset": onset, "timing": {"fig4_s": t1 - t0, "onset_s": t2 - t1}}
+    timing = {"fig4_s": t1 - t0, "onset_s": t2 - t1, "onset_table_s": t3 - t2, "convergence_s": t4 - t3}
+    timing["total_s"] = t4 - t0
+    return {"fig4": fig4, "onset": onset, "onset_table": table, "convergence": conv, "timing": timing}

@@ -12,7 +12,7 @@ import numpy as np
 
 from .result import Result
 
-__all__ = ["plot_pendulum_fig4", "plot_solutions"]
+__all__ = ["plot_pendulum_fig4", "plot_pendulum_onset", "plot_solutions"]
 
 
 def plot_solutions(results: Sequence[Result], *, exact: bool = True, title: str | None = None):
@@ -104,5 +104,33 @@ def plot_pendulum_fig4(data: dict):
     extra += f"; thin: Δt = {ref:g}" if ref else ""
     axes[0].legend(fontsize=8)
     fig.suptitle(f"Elastic inverted pendulum, MP, Δt = {data['dt']:g} (dots: indirect{extra})")
+    fig.tight_layout()
+    return fig
+
+
+def plot_pendulum_onset(table: Sequence[dict]):
+    """Onset α of oscillation against Δt for the pendulum: predicted, observed and the paper's rule.
+
+    Parameters
+    ----------
+    table : sequence of dict
+        The output of :func:`ocpstab.pendulum_study.onset_table`.
+    """
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    dts = np.array([row["dt"] for row in table])
+    series = (
+        ("predicted", "o-", "predicted: some step has a negative real eigenvalue"),
+        ("predicted_sustained", "s--", "predicted: two consecutive steps"),
+        ("observed", "^-", "observed: x₁ or u zigzags"),
+        ("paper_rule", "k:", "paper's rule (jellyfish α_th,MP formula, m = b = 1)"),
+    )
+    for key, style, label in series:
+        vals = np.array([np.nan if row.get(key) is None else row[key] for row in table], dtype=float)
+        ax.loglog(dts, vals, style, ms=5, lw=1.2, label=label)
+    ax.set_xlabel("Δt")
+    ax.set_ylabel("onset α (oscillation below)")
+    ax.set_title("Elastic inverted pendulum, indirect MP: onset of oscillation")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig

@@ -321,3 +321,32 @@ def test_fig4_data_uses_the_given_direct_solver(pend):
     for c in data["curves"]:
         assert c["indirect"]["success"] and c["direct"]["success"]
         assert c["diff_direct_indirect"]["x"] < 1e-10
+
+
+def test_convergence_study_reports_order_two_for_both_methods():
+    from ocpstab.pendulum_study import convergence_study
+
+    def stand_in_direct(problem, dt, scheme, params):  # the direct pairing of MP is MP
+        return solve_indirect(problem, dt, scheme.direct_pairing(), params)
+
+    out = convergence_study(solve_direct=stand_in_direct)
+    for method in ("indirect", "direct"):
+        assert out[method]["slope"] == pytest.approx(2.0, abs=0.15)
+        errors = np.array(out[method]["errors"])
+        assert np.all(errors[1:] < errors[:-1] / 3)  # each halving of Δt: error ÷ ~4
+
+
+def test_onset_table_and_plots_render():
+    from ocpstab.pendulum_study import onset_table
+    from ocpstab.plots import plot_pendulum_fig4, plot_pendulum_onset
+
+    table = onset_table(dts=(0.2, 0.1), points=7)
+    assert [row["dt"] for row in table] == [0.2, 0.1]
+    for row in table:
+        lo, hi = row["predicted_bracket"]
+        assert lo < row["predicted"] < hi
+        assert row["paper_rule"] == pytest.approx((row["dt"] / 2) ** 2 / (1 - (row["dt"] / 2) ** 2))
+    fig = plot_pendulum_onset(table)
+    assert len(fig.axes[0].lines) == 4
+    fig2 = plot_pendulum_fig4(fig4_data(alphas=(1e-2,), reference_dt=0.05))
+    assert len(fig2.axes) == 3

@@ -1,0 +1,42 @@
+"""Timing of the pendulum part of ``ocpstab reproduce`` (budget: ~15 s of 60 s on 2 cores).
+
+Run: ``PYTHONPATH=. python benchmarks/pendulum_study.py``.  Prints the seconds of each study
+function in a fresh process (builds included) and, as a baseline measured in the same run,
+the seconds of one indirect MP pendulum solve at Δt = 0.2 from a cached build.
+"""
+
+from __future__ import annotations
+
+import time
+
+from ocpstab import MP, solve_indirect
+from ocpstab.models import pendulum
+from ocpstab.pendulum_study import fig4_data, onset_study, pendulum_study
+
+
+def main() -> None:
+    t0 = time.perf_counter()
+    study = pendulum_study()
+    total = time.perf_counter() - t0
+    problem = pendulum()
+    solve_indirect(problem, 0.2, MP, {"alpha": 1e-3})  # build
+    t1 = time.perf_counter()
+    reps = 20
+    for _ in range(reps):
+        solve_indirect(problem, 0.2, MP, {"alpha": 1e-3})
+    one = (time.perf_counter() - t1) / reps
+    t2 = time.perf_counter()
+    fig4_data()
+    fig4_again = time.perf_counter() - t2
+    t3 = time.perf_counter()
+    onset_study(0.1, points=13)
+    onset_01 = time.perf_counter() - t3
+    print(f"pendulum_study (fresh, builds included): {total:.2f} s  {study['timing']}")
+    print(f"baseline: one indirect MP solve at dt = 0.2 (cached build): {one * 1e3:.2f} ms")
+    print(f"fig4_data again (cached builds): {fig4_again:.2f} s = {fig4_again / one:.0f} x baseline")
+    print(f"onset_study at dt = 0.1: {onset_01:.2f} s = {onset_01 / one:.0f} x baseline")
+    print(f"share of the 15 s budget used by pendulum_study: {total / 15:.1%}")
+
+
+if __name__ == "__main__":
+    main()
