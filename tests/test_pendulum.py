@@ -59,13 +59,13 @@ def grad_hand(x, u, lam, alpha, m2=1.0, k=1.0, a=1.0, lo=3.0, xt=2.0):
     return hx, hu
 
 
-def mp_residual(r, alpha):
+def mp_residual(r, alpha, lo=3.0):
     """Max-norm residual of Eq. 6 with τ = ½, and of the boundary conditions, by hand."""
     x, lam, u, dt = r.x.T, r.lam.T, r.u[:, 0], r.dt
     xm, lm = 0.5 * (x[:, 1:] + x[:, :-1]), 0.5 * (lam[:, 1:] + lam[:, :-1])
-    hx, hu = grad_hand(xm, u, lm, alpha)
+    hx, hu = grad_hand(xm, u, lm, alpha, lo=lo)
     adj = (lam[:, :-1] - lam[:, 1:]) / dt - hx
-    state = (x[:, 1:] - x[:, :-1]) / dt - f_hand(xm, u)
+    state = (x[:, 1:] - x[:, :-1]) / dt - f_hand(xm, u, lo=lo)
     bc = np.concatenate([x[:, 0] - X0, lam[:, -1]])
     return max(np.abs(adj).max(), np.abs(state).max(), np.abs(hu).max(), np.abs(bc).max())
 
@@ -155,6 +155,17 @@ def test_indirect_mp_converges_with_continuation_too(pend, alpha):
     direct_hit = solve_indirect(pend, 0.2, MP, {"alpha": alpha})
     assert np.abs(r.x - direct_hit.x).max() < 1e-8
     assert mp_residual(r, alpha) <= 1e-8
+
+
+def test_auto_falls_back_to_ipopt_where_newton_and_continuation_fail(pend):
+    """l_o = 1, Δt = 0.4: Newton fails from the default guess and at every α of the path."""
+    values = {"lo": 1.0, "alpha": 1e-2}
+    plain = solve_indirect(pend, 0.4, MP, values, continuation=None)
+    assert not plain.success
+    r = solve_indirect(pend, 0.4, MP, values)
+    assert r.success, r.message
+    assert r.stats.get("fallback") == "ipopt"
+    assert mp_residual(r, 1e-2, lo=1.0) <= 1e-8
 
 
 def tv2(y):
