@@ -36,7 +36,8 @@ sign twice in a row, Δy_n Δy_{n+1} < 0 and Δy_{n+1} Δy_{n+2} < 0, with the t
 above a floor of 1e-6 × (max y − min y) (round-off and solver noise never count).  A
 resolved smooth curve has its extrema many steps apart; two extrema at adjacent nodes
 are the step-to-step alternation of a negative eigenvalue.  The observed onset is the
-largest α at which x₁ or u zigzags.
+largest α at which x₁ or u zigzags (``observed``, the components the paper plots), or
+at which any component of x, λ or u does (``observed_any``).
 
 **Oscillation index** (a graded measure, for the ordering in α):
 I(y) = mean|Δ³y| / (4 mean|Δy|), clipped to [0, 1]: the total variation of the second
@@ -65,6 +66,7 @@ from .scheme import MP, Scheme
 
 __all__ = [
     "FIG4_ALPHAS",
+    "ONSET_KEYS",
     "Onset",
     "convergence_study",
     "fig4_data",
@@ -252,6 +254,16 @@ def _curve(r: Result) -> dict[str, Any]:
 
 
 # ------------------------------------------------------------------ onset
+#: The onset criteria of :func:`onset_study`, in order.
+ONSET_KEYS = ("predicted", "predicted_sustained", "observed", "observed_any")
+
+
+def _components(problem: Problem, r: Result) -> list[tuple[str, np.ndarray]]:
+    out = [(name, r.x[:, i]) for i, name in enumerate(problem.state_names)]
+    out += [(f"lam_{name}", r.lam[:, i]) for i, name in enumerate(problem.state_names)]
+    return out + [(name, r.u[:, j]) for j, name in enumerate(problem.control_names)]
+
+
 @dataclass(frozen=True)
 class Onset:
     """The α below which a criterion holds, bracketed.
@@ -288,8 +300,9 @@ def onset_study(
     Returns
     -------
     dict
-        ``predicted`` and ``observed`` (alpha, bracket, criterion), ``sweep`` (per α:
-        success, negative-eigenvalue steps, zigzags of x1 and u, oscillation indices),
+        ``predicted``, ``predicted_sustained``, ``observed`` and ``observed_any`` (each an
+        :class:`Onset`), ``sweep`` (per α: success, negative-eigenvalue steps, zigzags of
+        x1 and u, the components that zigzag, oscillation indices),
         ``dt``, ``solves`` and ``paper_rule`` (α_th,MP of the jellyfish formula at this
         Δt with m = b = 1, the paper's "conservative" O(Δt²) rule).
     """
@@ -319,6 +332,7 @@ def onset_study(
             rec.update(
                 negative_steps=neg.tolist(),
                 zigzag={"x1": zigzag_count(r.x[:, 0]), "u": zigzag_count(r.u[:, 0])},
+                zigzag_any=[name for name, y in _components(problem, r) if zigzag_count(y) > 0],
                 oscillation={"x1": oscillation_index(r.x[:, 0]), "u": oscillation_index(r.u[:, 0])},
             )
         cache[alpha] = rec
@@ -334,6 +348,9 @@ def onset_study(
     def observed(rec: dict[str, Any]) -> bool:
         return rec["success"] and (rec["zigzag"]["x1"] > 0 or rec["zigzag"]["u"] > 0)
 
+    def observed_any(rec: dict[str, Any]) -> bool:
+        return rec["success"] and len(rec["zigzag_any"]) > 0
+
     grid = [float(a) for a in np.geomspace(hi, lo, points)]
     sweep = [probe(a) for a in grid]
     out: dict[str, Any] = {"dt": float(dt), "alpha_range": [lo, hi], "sweep": sweep}
@@ -341,6 +358,7 @@ def onset_study(
         ("predicted", predicted, "some step's transfer matrix has a real negative eigenvalue"),
         ("predicted_sustained", sustained, "two consecutive steps have a real negative eigenvalue"),
         ("observed", observed, "x1 or u zigzags (two consecutive reversals of the increments)"),
+        ("observed_any", observed_any, "some component of x, λ or u zigzags"),
     ):
         out[name] = _bisect(grid, probe, test, rtol, text, last)
     out["solves"] = solves
@@ -375,20 +393,19 @@ def onset_table(
     points: int = 13,
     problem: Problem | None = None,
 ) -> list[dict[str, Any]]:
-    """Predicted, sustained-predicted and observed onset α per Δt, beside the paper's O(Δt²) rule.
+    """The onset α of every criterion of :func:`onset_study` per Δt, beside the paper's O(Δt²) rule.
 
     Returns
     -------
     list of dict
-        Per Δt: ``dt``, ``predicted``, ``predicted_sustained``, ``observed`` (α or None),
-        their brackets, ``paper_rule`` and ``solves``.
+        Per Δt: ``dt``, one α (or None) per :data:`ONSET_KEYS` and their brackets, ``paper_rule`` and ``solves``.
     """
     problem = problem or pendulum()
     rows = []
     for dt in dts:
         o = onset_study(float(dt), params, alpha_range=alpha_range, points=points, problem=problem)
         row: dict[str, Any] = {"dt": float(dt), "paper_rule": o["paper_rule"], "solves": o["solves"]}
-        for key in ("predicted", "predicted_sustained", "observed"):
+        for key in ONSET_KEYS:
             row[key] = o[key].alpha
             row[key + "_bracket"] = list(o[key].bracket) if o[key].bracket else None
         rows.append(row)
@@ -466,7 +483,7 @@ def pendulum_study(
     t3 = time.perf_counter()
     conv = convergence_study(params=params, solve_direct=solve_direct, problem=problem)
     t4 = time.perf_counter()
-    for key in ("predicted", "predicted_sustained", "observed"):
+    for key in ONSET_KEYS:
         o = onset[key]
         onset[key] = {"alpha": o.alpha, "bracket": list(o.bracket) if o.bracket else None, "criterion": o.criterion}
     timing = {"fig4_s": t1 - t0, "onset_s": t2 - t1, "onset_table_s": t3 - t2, "convergence_s": t4 - t3}

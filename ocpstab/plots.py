@@ -122,6 +122,7 @@ def plot_pendulum_onset(table: Sequence[dict]):
         ("predicted", "o-", "predicted: some step has a negative real eigenvalue"),
         ("predicted_sustained", "s--", "predicted: two consecutive steps"),
         ("observed", "^-", "observed: x₁ or u zigzags"),
+        ("observed_any", "v-", "observed: any of x, λ, u zigzags"),
         ("paper_rule", "k:", "paper's rule (jellyfish α_th,MP formula, m = b = 1)"),
     )
     for key, style, label in series:

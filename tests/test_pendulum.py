@@ -186,6 +186,13 @@ def test_oscillation_of_x1_and_u_grows_as_alpha_falls(pend):
     assert zigzag_count(rs[2].x[:, 0]) > 0 and zigzag_count(rs[2].u[:, 0]) > 0
 
 
+def test_refined_oscillation_index_grows_as_alpha_falls(pend):
+    osc = pytest.importorskip("ocpstab.oscillation")
+    rs = [solve_indirect(pend, 0.2, MP, {"alpha": a}) for a in ALPHAS]
+    values = [osc.oscillation_index({"x": r.x[:, :1], "u": r.u}).value for r in rs]
+    assert values[0] < values[1] < values[2], values
+
+
 def test_oscillation_measures_on_known_signals():
     n = np.arange(41)
     assert oscillation_index((-1.0) ** n) == pytest.approx(1.0)
@@ -358,6 +365,6 @@ def test_onset_table_and_plots_render():
         assert lo < row["predicted"] < hi
         assert row["paper_rule"] == pytest.approx((row["dt"] / 2) ** 2 / (1 - (row["dt"] / 2) ** 2))
     fig = plot_pendulum_onset(table)
-    assert len(fig.axes[0].lines) == 4
+    assert len(fig.axes[0].lines) == 5
     fig2 = plot_pendulum_fig4(fig4_data(alphas=(1e-2,), reference_dt=0.05))
     assert len(fig2.axes) == 3
