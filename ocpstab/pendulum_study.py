@@ -120,21 +120,26 @@ def zigzag_count(y: np.ndarray, floor: float = 1e-6) -> int:
 
 
 # ------------------------------------------------------------------ linearisation
-_JAC_CACHE: dict[tuple[int, int], ca.Function] = {}
+_JAC_CACHE: dict[tuple[int, int], tuple[Problem, ca.Function]] = {}
 
 
 def _step_jacobians(problem: Problem, N: int) -> ca.Function:
+    """(∂r/∂z_prev, ∂r/∂(z_next, u)) of the step residual, mapped over N steps (cached per problem and N)."""
     key = (id(problem), N)
-    if key not in _JAC_CACHE:
-        F = step_residual(problem)
-        zp, zn = ca.SX.sym("zp", 2 * problem.nx), ca.SX.sym("zn", 2 * problem.nx)
-        u = ca.SX.sym("u", problem.nu)
-        dt, tx, tl = ca.SX.sym("dt"), ca.SX.sym("tau"), ca.SX.sym("tau_lam")
-        p = ca.SX.sym("p", problem.p.numel())
-        r = F(zp, zn, u, dt, tx, tl, p)
-        J = ca.Function("step_jac", [zp, zn, u, dt, tx, tl, p], [ca.jacobian(r, zp), ca.jacobian(r, ca.vertcat(zn, u))])
-        _JAC_CACHE[key] = J.map(N)
-    return _JAC_CACHE[key]
+    hit = _JAC_CACHE.get(key)
+    if hit is not None and hit[0] is problem:
+        return hit[1]
+    F = step_residual(problem)
+    zp, zn = ca.SX.sym("zp", 2 * problem.nx), ca.SX.sym("zn", 2 * problem.nx)
+    u = ca.SX.sym("u", problem.nu)
+    dt, tx, tl = ca.SX.sym("dt"), ca.SX.sym("tau"), ca.SX.sym("tau_lam")
+    p = ca.SX.sym("p", problem.p.numel())
+    r = F(zp, zn, u, dt, tx, tl, p)
+    J = ca.Function("step_jac", [zp, zn, u, dt, tx, tl, p], [ca.jacobian(r, zp), ca.jacobian(r, ca.vertcat(zn, u))])
+    if len(_JAC_CACHE) > 64:
+        _JAC_CACHE.clear()
+    _JAC_CACHE[key] = (problem, J.map(N))
+    return _JAC_CACHE[key][1]
 
 
 def transfer_matrices(problem: Problem, result: Result) -> np.ndarray:
