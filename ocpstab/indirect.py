@@ -259,9 +259,20 @@ def transcribe_indirect(
 
 
 # ---------------------------------------------------------------------- solving
-def _guess_vector(tr: IndirectTranscription, guess: Any) -> np.ndarray:
+def _default_guess(tr: IndirectTranscription, P: np.ndarray) -> np.ndarray:
+    """The initial state x0(p) held over the horizon, zero costates and controls.
+
+    Zero states would put a nonlinear model at a singular point (the pendulum's spring
+    length l = 0 gives NaN); the held initial state is where the trajectory starts.
+    """
+    nx, N = tr.problem.nx, tr.N
+    x0 = np.asarray(tr.problem.functions["x0"](P[3:]), dtype=float).ravel()
+    return tr.pack(np.tile(x0, (N + 1, 1)), np.zeros((N + 1, nx)), np.zeros((N, tr.problem.nu)))
+
+
+def _guess_vector(tr: IndirectTranscription, guess: Any, P: np.ndarray) -> np.ndarray:
     if guess is None:
-        return np.zeros(tr.size)
+        return _default_guess(tr, P)
     if isinstance(guess, Result):
         lam = guess.lam
         if lam.shape[0] != tr.N + 1:  # direct multipliers live at τ-points: use their nodal reconstruction
@@ -354,6 +365,10 @@ def _continuation_path(alpha: float, path: Sequence[float] | str | None) -> list
     return [v for v in values if v != alpha]
 
 
+#: Options of the Ipopt fallback of ``continuation="auto"`` (bounded effort).
+_FALLBACK_OPTIONS = {"nlpsol_options": {"ipopt.max_iter": 200}}
+
+
 def solve_indirect(
     problem: Problem,
     dt: float,
@@ -380,12 +395,16 @@ def solve_indirect(
     guess : Result, mapping or array, optional
         Initial guess: a result of the same N (its nodal costates are used when it has
         them), a mapping with ``x``, ``lam``, ``u``, or the raw unknown vector.
-        Zero by default.
+        By default x0(p) held constant, zero costates and controls.
     continuation : "auto", sequence of float or None
         Continuation in α.  ``"auto"`` (default): solve directly and, only if that
         fails, walk α down from max(1, 100 α) in half-decade steps, each solve
-        warm-started from the previous one (halving a step that fails).  A sequence
+        warm-started from the previous one (halving a step that fails, at most six
+        times per step and 4 × steps + 24 attempts in all); if that fails too, Ipopt as the rootfinder from the initial
+        guess, polished by `solver` (``stats["fallback"] = "ipopt"``).  A sequence
         gives the α path explicitly (the target α is appended).  None: one attempt.
+        Without `guess`, every solve starts from the initial state x0(p) held over
+        the horizon with zero costates and controls.
     solver : {"newton", "fast_newton", "kinsol", "ipopt"}
     solver_options : mapping, optional
     tol : float
@@ -410,9 +429,9 @@ def solve_indirect(
     built_before = (id(problem), N, solver, json.dumps(solver_options or {}, sort_keys=True, default=str)) in _CACHE
     tr = transcribe_indirect(problem, N, solver=solver, solver_options=solver_options)
     build_s = 0.0 if built_before else tr.build_s
-    w0 = _guess_vector(tr, guess)
     alpha = values["alpha"]
     P = tr.parameters(dt, scheme, values)
+    w0 = _guess_vector(tr, guess, P)
     attempts = [_attempt(tr, w0, P)]
     path_done: list[float] = []
     final = attempts[-1]
@@ -432,13 +451,29 @@ def solve_indirect(
                 path_done.append(a)
                 prev_alpha = a
                 queue.pop(0)
+                splits = 0
                 continue
-            if prev_alpha is None or splits >= 8:
+            # at most 6 halvings of one continuation step, and a bounded total effort
+            if prev_alpha is None or splits >= 6 or len(attempts) > 4 * len(path) + 24:
                 break
             splits += 1
             queue.insert(0, math.sqrt(prev_alpha * a))
         final = attempts[-1] if path_done and path_done[-1] == alpha else final
-    return _result(tr, final, P, scheme, values, dt, build_s, attempts, path_done, tol)
+    fallback = None
+    if not _accepted(final, tol) and continuation == "auto" and solver != "ipopt" and not problem.is_linear_quadratic:
+        # Last resort: Ipopt as the rootfinder (robust far from the solution), then polish with `solver`.
+        ipopt = transcribe_indirect(problem, N, solver="ipopt", solver_options=_FALLBACK_OPTIONS)
+        rough = _attempt(ipopt, w0, P)
+        attempts.append(rough)
+        if math.isfinite(rough.residual):
+            polished = _attempt(tr, rough.w, P)
+            attempts.append(polished)
+            if _accepted(polished, tol):
+                final, fallback = polished, "ipopt"
+    result = _result(tr, final, P, scheme, values, dt, build_s, attempts, path_done, tol)
+    if fallback is not None:
+        result.stats["fallback"] = fallback
+    return result
 
 
 def _result(
