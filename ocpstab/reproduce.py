@@ -182,8 +182,12 @@ def fig3(folder: Path, jobs: int | None, progress: bool) -> dict[str, Any]:
             sel = [r for r in sweep.records if r["method"] == method and r["tau"] == tau]
             same = sum(1 for r in sel if r["observed_class"] == r["theory_class"])
             agree[f"{method} {'MP' if tau == 0.5 else 'iE'}"] = (same, len(sel))
-    return {"files": [*files, "fig3_phase.csv", "fig3_phase.json"], "agree": agree, "seconds": sweep.seconds,
-            "points": len(sweep.records)}
+    return {
+        "files": [*files, "fig3_phase.csv", "fig3_phase.json"],
+        "agree": agree,
+        "seconds": sweep.seconds,
+        "points": len(sweep.records),
+    }
 
 
 # ---------------------------------------------------------------------- onsets and orders
@@ -359,8 +363,7 @@ def _report(f1, f2, f3, f4, on, od, ie, stages, total) -> str:
             g = gamma(alpha) * dt
             rho = (2 + g) / abs(2 - g) if scheme is MP else 1 / abs(1 - g)
             L.append(
-                f"| {scheme.name} | {alpha:.4g} | {e[0]:.6g}, {e[1]:.6g} | "
-                f"{num[1]:.6g}, {num[0]:.6g} | {rho:.6g} |"
+                f"| {scheme.name} | {alpha:.4g} | {e[0]:.6g}, {e[1]:.6g} | {num[1]:.6g}, {num[0]:.6g} | {rho:.6g} |"
             )
     L += [
         "",
@@ -422,7 +425,7 @@ def _report(f1, f2, f3, f4, on, od, ie, stages, total) -> str:
         "The paper's stability test is ρ ≤ 1, the initial-value notion. For a two-point boundary-value problem the",
         "relevant property is the *dichotomy*: as many growing discrete modes (|e| > 1) as continuous ones",
         "(Re μ > 0; here one, e^{γt}). Indirect iE keeps it only while γΔt < 2 — that is, for α above α_th,MP(Δt):",
-        "below it both iE eigenvalues lie inside the unit circle (ρ < 1, \"stable\" by the paper's criterion),",
+        'below it both iE eigenvalues lie inside the unit circle (ρ < 1, "stable" by the paper\'s criterion),',
         "the terminal condition λ_N = 0 can only be met by exponentially large modes, and the discrete solution",
         "blows up. ocpstab returns such a solve with `success: false`, `status: dichotomy_lost`:",
         "",

@@ -61,6 +61,7 @@ __all__ = [
     "analyse_result",
     "check_alpha_range",
     "classify",
+    "dichotomy_counts",
     "dichotomy_warning",
     "flag_unstable",
     "hamiltonian_matrix",
@@ -72,6 +73,32 @@ __all__ = [
 
 #: Default tolerance on log|μ| and on Re(μ_c)·Δt when counting growing modes.
 GROWTH_TOL = 1e-8
+#: Continuous modes with |Re μ|Δt ≤ CENTRE_RTOL · max(1, max|μ|Δt) are centre modes (a
+#: cyclic coordinate gives a defective zero eigenvalue, computed as ±√ε·|K|): they and
+#: their rank-paired discrete modes are left out of both dichotomy counts.
+CENTRE_RTOL = 1e-6
+
+
+def dichotomy_counts(
+    discrete: np.ndarray, continuous: np.ndarray, dt: float, growth_tol: float = GROWTH_TOL
+) -> tuple[int, int]:
+    """Growing discrete modes (log|μ_d| > tol) and growing continuous modes (Re μ Δt > tol), centres excluded.
+
+    Both arrays must be sorted as :func:`classify` sorts them (discrete by decreasing
+    modulus, continuous by decreasing real part), so that mode k of one is paired with
+    mode k of the other; a continuous mode in the centre band (see :data:`CENTRE_RTOL`)
+    removes its partner from the discrete count too.
+    """
+    d, c = np.asarray(discrete, dtype=complex), np.asarray(continuous, dtype=complex)
+    finite = np.isfinite(c)
+    scale = max(1.0, float(np.max(np.abs(c[finite])) * dt)) if np.any(finite) else 1.0
+    centre_tol = max(growth_tol, CENTRE_RTOL * scale)
+    centre = np.abs(c.real) * dt <= centre_tol
+    with np.errstate(divide="ignore", invalid="ignore"):
+        grow_d = np.log(np.abs(d)) > growth_tol
+    return int(np.sum(grow_d & ~centre)), int(np.sum((c.real * dt > centre_tol) & ~centre))
+
+
 #: Default half-angle (radians) of the cones around the negative (discrete) and the
 #: positive (continuous, e^{μΔt}) real axis used by the oscillation classification.
 ANGLE_TOL = math.pi / 4
@@ -457,9 +484,7 @@ def classify(
     """
     d = _sorted_discrete(np.asarray(discrete, dtype=complex).ravel())
     c = _sorted_continuous(np.asarray(continuous, dtype=complex).ravel())
-    with np.errstate(divide="ignore"):
-        n_grow = int(np.sum(np.log(np.abs(d)) > growth_tol))
-    n_grow_c = int(np.sum(c.real * dt > growth_tol))
+    n_grow, n_grow_c = dichotomy_counts(d, c, dt, growth_tol)
     modes = []
     for k, (dk, ck) in enumerate(zip(d, c)):
         if not (np.isfinite(dk) and np.isfinite(ck)):
@@ -784,9 +809,9 @@ def dichotomy_warning(problem: Problem, result: Result) -> str | None:
     |v| ≈ 1e19 blow-up).  It is judged whether or not the solver converged, since it
     is the cause of the failure.  Nonlinear problem: the frozen-coefficient
     linearisation around the converged solution, step by step; the solve is flagged
-    when the dichotomy is lost at any step at which the continuous linearisation is
-    hyperbolic (every continuous eigenvalue with |Re μ|Δt above the growth
-    tolerance: on a centre the counts carry no meaning).  A solve that did not
+    when the dichotomy is lost at any step, counting only the hyperbolic modes (centre
+    modes, such as the double zero of a cyclic coordinate, carry no growth and are left
+    out of both counts, see :func:`dichotomy_counts`).  A solve that did not
     converge is not linearised (its iterate is not a solution) and keeps its status.
     """
     if problem.is_linear_quadratic:
@@ -802,8 +827,7 @@ def dichotomy_warning(problem: Problem, result: Result) -> str | None:
         return None
     step = analyse_result(problem, result)
     c = step.continuous_eigenvalues
-    hyperbolic = np.all(np.isfinite(c), axis=1) & np.all(np.abs(c.real) * step.dt > GROWTH_TOL, axis=1)
-    lost = ~step.dichotomy_preserved & hyperbolic
+    lost = ~step.dichotomy_preserved & np.all(np.isfinite(c), axis=1)
     if not np.any(lost):
         return None
     steps = np.flatnonzero(lost) + 1
@@ -833,9 +857,10 @@ def _lq_dichotomy_preserved(problem: Problem, dt: float, scheme: Scheme, values:
         return True  # cannot be judged: a pole of the step, or a singular H_uu
     if not (np.all(np.isfinite(M)) and np.all(np.isfinite(K))):
         return True
-    with np.errstate(divide="ignore"):
-        n_grow = int(np.sum(np.log(np.abs(np.linalg.eigvals(M))) > GROWTH_TOL))
-    return n_grow == int(np.sum(np.linalg.eigvals(K).real * dt > GROWTH_TOL))
+    n_grow, n_grow_c = dichotomy_counts(
+        _sorted_discrete(np.linalg.eigvals(M)), _sorted_continuous(np.linalg.eigvals(K)), dt
+    )
+    return n_grow == n_grow_c
 
 
 def _fmt(v: complex) -> str:

@@ -289,3 +289,17 @@ def test_ie_blow_up_is_the_discrete_problem_not_the_solver():
     assert np.abs(J @ w - g).max() < 1e-14 * np.abs(J).max() * np.abs(w).max()  # backward stable
     assert np.abs(w[:N]).max() > 1e18  # the lost mode: |v| ~ (gamma dt - 1)^N ~ 1e19
     assert np.linalg.cond(J) > 1e16
+
+
+def test_centre_modes_do_not_count_in_the_dichotomy():
+    """A cyclic coordinate gives K a defective double zero, computed as ±√ε|K|; it must not decide the count."""
+    from ocpstab.stability import dichotomy_counts
+
+    dt = 0.2
+    grow = np.log(3.0) / dt
+    continuous = np.array([grow, 5.6e-8, -5.6e-8, -grow], dtype=complex)
+    discrete = np.array([3.0, 1.0 + 1e-12, 1.0 - 1e-12, 1.0 / 3.0], dtype=complex)
+    assert dichotomy_counts(discrete, continuous, dt) == (1, 1)
+    # a genuinely hyperbolic mode that the scheme turned into a decaying one is still caught
+    lost = np.array([0.9, 1.0 + 1e-12, 1.0 - 1e-12, 1.0 / 3.0], dtype=complex)
+    assert dichotomy_counts(lost, continuous, dt) == (0, 1)
