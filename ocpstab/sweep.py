@@ -461,8 +461,22 @@ def run_sweep(
         spec_text, tuple(methods), taus, Grid.logspace(alpha, dt), {k: values[k] for k in sorted(overrides or {})}
     )
     columns, notes = _columns(spec, problem)
-    total = sum(len(c.alphas) for c in columns)
 
+    # Connect (or start the pool) before anything is written: an unreachable scheduler
+    # must leave no resume file behind.
+    executor = _executor(jobs if jobs is not None else (os.cpu_count() or 1), scheduler)
+    try:
+        return _run(spec, problem, columns, notes, executor, out, resume, progress, on_record)
+    finally:
+        if executor is not None:
+            if isinstance(executor, cf.Executor):
+                executor.shutdown(wait=False, cancel_futures=True)
+            else:
+                executor.close()
+
+
+def _run(spec, problem, columns, notes, executor, out, resume, progress, on_record) -> Sweep:
+    total = sum(len(c.alphas) for c in columns)
     done: list[dict[str, Any]] = []
     appender = None
     folder = None
@@ -496,9 +510,8 @@ def run_sweep(
 
         bar = tqdm(total=total, initial=len(done), unit="pt", desc="sweep", dynamic_ncols=True)
     records = list(done)
-    executor = _executor(jobs if jobs is not None else (os.cpu_count() or 1), scheduler) if todo else None
     try:
-        for batch in _iterate(executor, todo):
+        for batch in _iterate(executor if todo else None, todo):
             for rec in batch:
                 if appender is not None:
                     appender.write(rec)
@@ -512,11 +525,6 @@ def run_sweep(
             appender.close()
         if bar is not None:
             bar.close()
-        if executor is not None:
-            if isinstance(executor, cf.Executor):
-                executor.shutdown(wait=False, cancel_futures=True)
-            else:
-                executor.close()
     records.sort(key=_key)
     sweep = Sweep(spec, tuple(records), tuple(notes), time.perf_counter() - start, folder)
     if folder is not None:

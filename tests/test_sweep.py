@@ -130,6 +130,7 @@ def test_unreachable_scheduler_is_a_clear_error_within_seconds(tmp_path):
     with pytest.raises(InputError, match=r"tcp://127\.0\.0\.1:9"):
         run_sweep("jellyfish", **SMALL, out=tmp_path, scheduler="tcp://127.0.0.1:9")
     assert time.perf_counter() - start < 20
+    assert not (tmp_path / "phase.jsonl").exists()  # nothing written: a later run needs no --resume
 
 
 @pytest.mark.parametrize(
