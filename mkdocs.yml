@@ -62,12 +62,12 @@ nav:
       - ocpstab.result: api/result.md
       - ocpstab.models: api/models.md
       - ocpstab.errors: api/errors.md
-      # When they land, add one page each (a file docs/api/NAME.md holding `::: ocpstab.NAME`):
-      # - ocpstab.direct: api/direct.md
-      # - ocpstab.compare: api/compare.md
-      # - ocpstab.stability: api/stability.md
-      # - ocpstab.oscillation: api/oscillation.md
-      # - ocpstab.sweep: api/sweep.md
+      - ocpstab.direct: api/direct.md
+      - ocpstab.compare: api/compare.md
+      - ocpstab.stability: api/stability.md
+      - ocpstab.oscillation: api/oscillation.md
+      - ocpstab.sweep: api/sweep.md
+      # When it lands, add (a file docs/api/pendulum.md holding `::: ocpstab.models.pendulum`):
       # - ocpstab.models.pendulum: api/pendulum.md
   - Paper reproduction: reproduction.md
 
