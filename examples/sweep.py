@@ -1,65 +1,84 @@
 """An (α, Δt) sweep of the jellyfish on a process pool and on a local Dask cluster.
 
-Runs the phase diagram of indirect MP and iE over a small grid twice: on a process
-pool of 2 workers (``--jobs 2``) and on a local Dask cluster (``--scheduler ADDRESS``),
-through ``ocpstab phase`` (issue 4's command line, whose options and output files
-are fixed there), prints the wall time of each and whether the two tables are the
-same, and saves each run's ``phase.png`` (Fig. 3 of the paper for this grid).
+Runs the phase diagram of indirect and direct MP and iE over a small grid (6 α × 2 Δt,
+48 points) twice: on a process pool of 2 workers, through the command line
+(``ocpstab phase ... --jobs 2``), and on a local Dask cluster, through the Python API
+(``ocpstab.sweep.run_sweep(..., scheduler=ADDRESS)``).  Prints the wall time of each,
+the observed classes per method and τ (direct iE never oscillates; indirect iE
+oscillates, then loses the dichotomy as α falls), whether the two tables are the same
+(every field but the timing), and saves each run's ``phase.png`` (Fig. 3 of the paper
+for this grid).
 
-Needs ``ocpstab.sweep`` (issue 4), and ``dask.distributed`` for the second half;
-prints ``skipped: ...`` and exits 0 without them.
+Needs ``dask.distributed`` (the ``[dask]`` extra) for the second half; without it that
+half is skipped with a message.
 
 Run: ``python examples/sweep.py [OUTPUT_DIR]``.
 """
 
 from __future__ import annotations
 
-import csv
 import importlib.util
+import json
 import time
+from collections import Counter
 
-from _shared import output_dir, require
+from _shared import output_dir
 
-require("ocpstab.sweep", "issue 4: sweeps and phase diagrams")
+from ocpstab.cli import main as ocpstab_main
+from ocpstab.sweep import records_equal, run_sweep
 
-from ocpstab.cli import main as ocpstab_main  # noqa: E402
-
-GRID = ["jellyfish", "--method", "indirect", "--tau", "0.5,0", "--alpha", "1e-4:1e-1:6", "--dt", "0.1:0.2:2"]
-
-
-def run_phase(folder, *extra: str) -> float:
-    start = time.perf_counter()
-    status = ocpstab_main(["phase", *GRID, "--out", str(folder), *extra])
-    if status != 0:
-        raise SystemExit(f"ocpstab phase ended with status {status}")
-    return time.perf_counter() - start
+ALPHA, DT = (1e-4, 1e-1, 6), (0.1, 0.2, 2)
+METHODS, TAUS = ("indirect", "direct"), (0.5, 0.0)
 
 
-def table(folder) -> list[dict]:
-    with open(folder / "phase.csv", newline="") as fh:
-        return list(csv.DictReader(fh))
+def as_range(r: tuple[float, float, int]) -> str:
+    return ":".join(map(str, r))
 
 
 def main() -> None:
     out = output_dir()
     pool_dir = out / "sweep_pool"
-    seconds = run_phase(pool_dir, "--jobs", "2")
-    rows = table(pool_dir)
-    print(f"process pool (2 workers): {len(rows)} points in {seconds:.1f} s")
+    command = [
+        "phase", "jellyfish", "--method", ",".join(METHODS), "--tau", ",".join(map(str, TAUS)),
+        "--alpha", as_range(ALPHA), "--dt", as_range(DT), "--out", str(pool_dir), "--jobs", "2", "--no-progress",
+    ]  # fmt: skip
+    if (pool_dir / "phase.jsonl").exists():  # a rerun into the same folder starts afresh
+        (pool_dir / "phase.jsonl").unlink()
+    print("$ ocpstab " + " ".join(command))
+    start = time.perf_counter()
+    status = ocpstab_main(command)
+    if status != 0:
+        raise SystemExit(f"ocpstab phase ended with status {status}")
+    seconds = time.perf_counter() - start
+    pool = json.loads((pool_dir / "phase.json").read_text())["records"]
+    print(
+        f"process pool (2 workers): {len(pool)} points in {seconds:.1f} s wall (start-up, theory and figure included)"
+    )
+    classes = Counter((r["method"], r["tau"], r["observed_class"]) for r in pool)
+    for (method, tau, cls), n in sorted(classes.items()):
+        print(f"  {method:8s} tau={tau:g}: {n:2d} points {cls}")
     print(f"figure: {pool_dir / 'phase.png'}")
+
     if importlib.util.find_spec("distributed") is None:
         print("dask.distributed not installed (pip install 'ocpstab[dask]'): Dask half skipped")
         return
     from distributed import LocalCluster
 
+    dask_dir = out / "sweep_dask"
+    if (dask_dir / "phase.jsonl").exists():
+        (dask_dir / "phase.jsonl").unlink()
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        dask_dir = out / "sweep_dask"
-        seconds = run_phase(dask_dir, "--scheduler", cluster.scheduler_address)
-    same = table(dask_dir) == rows
+        start = time.perf_counter()
+        address = cluster.scheduler_address
+        sweep = run_sweep("jellyfish", methods=METHODS, taus=TAUS, alpha=ALPHA, dt=DT, out=dask_dir, scheduler=address)
+        seconds = time.perf_counter() - start
+    same = records_equal(sweep.records, pool)
     print(
-        f"local Dask cluster (2 workers at {cluster.scheduler_address}): {len(rows)} points in {seconds:.1f} s; "
+        f"local Dask cluster (2 workers at {address}): {len(sweep.records)} points in {seconds:.1f} s; "
         f"same table as the process pool: {same}"
     )
+    if not same:
+        raise SystemExit("the Dask and process-pool tables differ")
     print(f"figure: {dask_dir / 'phase.png'}")
 
 
