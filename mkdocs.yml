@@ -67,8 +67,11 @@ nav:
       - ocpstab.stability: api/stability.md
       - ocpstab.oscillation: api/oscillation.md
       - ocpstab.sweep: api/sweep.md
-      # When it lands, add (a file docs/api/pendulum.md holding `::: ocpstab.models.pendulum`):
-      # - ocpstab.models.pendulum: api/pendulum.md
+      - ocpstab.models.pendulum: api/pendulum.md
+      - ocpstab.pendulum_study: api/pendulum_study.md
+      - ocpstab.reproduce: api/reproduce.md
+  - Models:
+      - The elastic inverted pendulum: models/pendulum.md
   - Paper reproduction: reproduction.md
 
 validation:

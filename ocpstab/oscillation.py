@@ -272,9 +272,7 @@ def resolve_solve(problem: Problem, method: str, scheme: Scheme, values: Mapping
     """A ``solve(dt, alpha) -> Result`` for a method name, and a description of it.
 
     ``indirect``: :func:`ocpstab.solve_indirect` with `scheme`.  ``direct``:
-    ``ocpstab.direct.solve_direct(problem, dt, scheme, params)`` when that module
-    exists, else the indirect partitioned scheme Scheme(τ, 1 − τ), whose equations
-    are the direct transcription's optimality conditions (said in the description).
+    :func:`ocpstab.direct.solve_direct` with the same scheme.
     A nonlinear problem is warm-started from the previous point of the same Δt.
     """
     from .indirect import solve_indirect
@@ -294,20 +292,12 @@ def resolve_solve(problem: Problem, method: str, scheme: Scheme, values: Mapping
 
         return solve, f"solve_indirect {scheme.name}"
     if method == "direct":
-        try:
-            from .direct import solve_direct  # type: ignore[attr-defined]
-        except ImportError:
-            pairing = scheme.direct_pairing()
-
-            def stand_in(dt: float, alpha: float) -> Result:
-                r = solve_indirect(problem, dt, pairing, {**values, "alpha": alpha}, guess=warm(dt))
-                last[dt] = r
-                return r
-
-            return stand_in, f"solve_indirect {pairing.name} (the direct pairing; ocpstab.direct is absent)"
+        from .direct import solve_direct
 
         def direct(dt: float, alpha: float) -> Result:
-            return solve_direct(problem, dt, scheme, {**values, "alpha": alpha})
+            r = solve_direct(problem, dt, scheme, {**values, "alpha": alpha}, guess=warm(dt))
+            last[dt] = r
+            return r
 
         return direct, f"solve_direct {scheme.name}"
     raise InputError(f"`method` must be 'indirect' or 'direct', got {method!r}")

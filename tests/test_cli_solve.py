@@ -99,3 +99,14 @@ def test_bad_input_is_one_line_and_exit_2(args, needle):
     assert len(lines) == 1 and "Traceback" not in proc.stderr
     assert needle in lines[0]
     assert proc.stdout == ""
+
+
+def test_written_files_get_the_usual_mode_not_mkstemps_0600(tmp_path):
+    from ocpstab._io import write_text
+
+    old = os.umask(0o022)
+    try:
+        path = write_text(tmp_path / "a.txt", "x")
+    finally:
+        os.umask(old)
+    assert (path.stat().st_mode & 0o777) == 0o644
