@@ -21,6 +21,7 @@ from .models import load_model
 from .models.jellyfish import (
     alpha_threshold,
     direct_alpha_threshold,
+    direct_eigenvalues,
     eq15_eigenvalues,
     eq22_eigenvalues,
     gamma,
@@ -80,6 +81,14 @@ def fig1(folder: Path) -> dict[str, Any]:
         th = alpha_threshold(0.5 if name == "MP" else 0.0, PAPER_DT)
         for ax in (ax1, ax2):
             ax.axvline(th, color=colors[name], ls=":", lw=1)
+    # the direct transcription: direct MP is indirect MP; direct iE is the pairing (0, 1)
+    direct_ie = np.array([direct_eigenvalues(0.0, PAPER_DT, a) for a in alphas])
+    ax1.loglog(
+        alphas, np.max(np.abs(direct_ie), axis=1), "--", color="tab:green", label="direct iE (direct MP = indirect MP)"
+    )
+    for k in range(2):
+        ax2.semilogx(alphas, direct_ie[:, k], "--", color="tab:green", lw=1.2, label="direct iE" if k == 0 else None)
+    dense["direct iE"] = direct_ie
     ax1.axhline(1.0, color="k", lw=0.8)
     lost = alpha_threshold(0.5, PAPER_DT)  # iE loses the dichotomy where γΔt > 2, i.e. below α_th,MP
     ax1.axvspan(alphas[0], lost, color="tab:red", alpha=0.08, label="iE: dichotomy lost (γΔt > 2)")
@@ -374,8 +383,9 @@ def _report(f1, f2, f3, f4, on, od, ie, stages, total) -> str:
         "",
         "| figure | files | what it shows |",
         "|---|---|---|",
-        "| Fig. 1 | `fig1_spectrum.png/.pdf/.json` | spectral radius and eigenvalues of the MP and iE transfer"
-        " matrices against α at Δt = 0.1: closed form (lines) and numeric (circles); α_th dotted |",
+        "| Fig. 1 | `fig1_spectrum.png/.pdf/.json` | spectral radius and eigenvalues of the indirect MP and iE"
+        " transfer matrices against α at Δt = 0.1: closed form (lines) and numeric (circles), α_th dotted; dashed:"
+        " the direct iE transcription (its pairing (0, 1)), whose eigenvalues stay positive; direct MP = indirect MP |",
         "| Fig. 2 | `fig2_velocity.png/.pdf/.json` | indirect MP and iE velocity against the closed form (dots), at"
         " α = 4 α_th (smooth) and α_th / 2 (oscillating) |",
         f"| Fig. 3 | `fig3_phase.png/.pdf/.csv/.json` | {f3['points']} solves on a 26 × 18 (α, Δt) grid, indirect and"
