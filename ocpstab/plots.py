@@ -123,6 +123,8 @@ def plot_phase(records, curves=(), *, title: str | None = None):
         ax.set_visible(False)
     if title:
         fig.suptitle(title)
+    fig.tight_layout()
+    return fig
 
 
 def plot_pendulum_fig4(data: dict):
