@@ -2,8 +2,9 @@
 
 Solves the mid-point scheme at Δt = 0.2, indirect (rootfinder with continuation in α)
 and, when ``ocpstab.direct`` is there, direct (Ipopt), and prints for each α the
-status, the cost, the residual and the number of step-to-step reversals of x₁ and u
-(growing as α falls: smooth at 1e-2, a kink at 1e-3, oscillation at 1e-4).  Saves
+status, the cost, the residual and the oscillation index of x₁ and u
+(:func:`ocpstab.oscillation.oscillation_index`; growing as α falls: smooth at 1e-2, a
+kink at 1e-3, oscillation at 1e-4).  Saves
 ``pendulum.png``.
 
 Needs the pendulum model (issue 5); prints ``skipped: ...`` and exits 0 without it.
@@ -16,10 +17,11 @@ from __future__ import annotations
 import importlib.util
 import sys
 
-from _shared import reversals, save
+from _shared import save
 
 import ocpstab
 from ocpstab.models import MODELS, load_model
+from ocpstab.oscillation import oscillation_index
 from ocpstab.plots import plt
 
 if "pendulum" not in MODELS:
@@ -39,13 +41,14 @@ def main() -> None:
         print("ocpstab.direct not available yet (issue 3): indirect only")
     fig, axes = plt.subplots(1, len(solvers), figsize=(5.5 * len(solvers), 4), squeeze=False, sharey=True)
     print(f"pendulum {problem.defaults}, MP, dt = {dt}")
-    print(f"{'method':>8} {'alpha':>7} {'status':>16} {'cost':>12} {'residual':>9} {'rev x1':>6} {'rev u':>6}")
+    print(f"{'method':>8} {'alpha':>7} {'status':>16} {'cost':>12} {'residual':>9} {'osc x1':>7} {'osc u':>7}")
     for ax, (method, solve) in zip(axes[0], solvers.items()):
         for alpha in (1e-2, 1e-3, 1e-4):
             r = solve(problem, dt, ocpstab.MP, {"alpha": alpha})
+            index = oscillation_index(r).per_component
             print(
                 f"{method:>8} {alpha:7.0e} {r.status.value:>16} {r.cost:12.6g} {r.residual:9.1e} "
-                f"{reversals(r.x[:, 0]):6d} {reversals(r.u[:, 0]):6d}"
+                f"{index['x[0]']:7.3f} {index['u[0]']:7.3f}"
             )
             ax.plot(r.t, r.x[:, 0], ".-", ms=3, lw=1, label=f"α = {alpha:g}")
         ax.set_title(f"{method} MP, Δt = {dt}")

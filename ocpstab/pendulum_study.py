@@ -4,45 +4,40 @@ Functions the reproduction calls:
 
 - :func:`fig4_data`: x₁(t) (and u) for α ∈ {1e-2, 1e-3, 1e-4} at Δt = 0.2, MP, indirect and,
   when a direct solver is passed, direct;
-- :func:`oscillation_index` and :func:`zigzag_count`: the two measures used on trajectories;
-- :func:`transfer_eigenvalues`: eigenvalues of the linearised discrete Euler–Lagrange step
-  along a computed trajectory;
 - :func:`onset_study`: the predicted onset α (from the linearisation) against the observed
   one (from the trajectories), by a sweep in α refined by bisection;
 - :func:`onset_table`: those onsets for several Δt beside the paper's α_th ~ O(Δt²) rule;
 - :func:`convergence_study`: the error against a fine grid and its slope in Δt;
-- :func:`pendulum_study`: all of the above with timings.
+- :func:`pendulum_study`: all of the above with timings;
+- :func:`reproduce_fig4`: the Fig. 4 files and the REPORT.md section of ``ocpstab reproduce``.
+
+The linearisation and the oscillation measures are the toolkit's shared ones:
+:func:`ocpstab.stability.analyse_result` and :func:`ocpstab.oscillation.oscillation_index`.
 
 Notes
 -----
-**Transfer matrix of step n.**  The per-step residual r(z_{n−1}, z_n, u_n) = 0 of Eq. 6
-(:func:`ocpstab.indirect.step_residual`, z = (x, λ), 2 nₓ + n_u equations) is linearised
-at the computed (z_{n−1}, z_n, u_n):  A δz_{n−1} + B (δz_n, δu_n) = 0 with
-A = ∂r/∂z_{n−1}, B = ∂r/∂(z_n, u_n).  Eliminating δu_n gives δz_n = M_n δz_{n−1},
-M_n = −[B⁻¹ A] restricted to its first 2 nₓ rows.  For the jellyfish this is the paper's
-A (Eq. 14) exactly.
+**Predicted onset.**  :func:`ocpstab.stability.analyse_result` linearises the discrete
+Euler–Lagrange step of Eq. 6 at each step of the computed solution (transfer matrix M_n,
+control eliminated; for the jellyfish the paper's A of Eq. 14) and calls step n
+*oscillatory* when M_n has an eigenvalue near the negative real axis whose rank-paired
+continuous counterpart e^{hΔt} (h an eigenvalue of the continuous Hamiltonian matrix at
+the step's τ-point) is near the positive real axis.  For a linear time-invariant system
+the mid-point rule maps h to μ = (1 + hΔt/2)/(1 − hΔt/2), on the negative real axis exactly
+when h is real with |h|Δt > 2 (the jellyfish's γΔt > 2, i.e. α < α_th,MP); a complex pair
+(the spring's oscillation) never maps there.  On the pendulum the classification is
+therefore "M_n has a real negative eigenvalue" (tests/test_pendulum.py checks this against
+numpy's eigenvalues of the same matrices).  The predicted onset is the largest α (for a
+given Δt) at which some step is oscillatory; ``predicted_sustained`` asks for two
+consecutive steps.  This is the frozen-coefficient analysis: each step is judged as if its
+linearisation held everywhere.
 
-**Predicted onset.**  For a linear time-invariant system the mid-point rule maps each
-eigenvalue h of the continuous Hamiltonian matrix to μ = (1 + hΔt/2)/(1 − hΔt/2); μ is on
-the negative real axis exactly when h is real with |h|Δt > 2 (the jellyfish's
-γΔt > 2, i.e. α < α_th,MP).  A complex pair (the spring's oscillation) never maps there.
-So the local criterion, with frozen coefficients along the trajectory, is: *step n is
-oscillatory when M_n has a real negative eigenvalue*; the predicted onset is the largest α
-(for a given Δt) at which some step of the computed trajectory is oscillatory.  An
-eigenvalue counts as real when |Im μ| ≤ 1e-8 |μ|.
-
-**Observed onset.**  A trajectory y_0 … y_N *zigzags* at n when its increments reverse
-sign twice in a row, Δy_n Δy_{n+1} < 0 and Δy_{n+1} Δy_{n+2} < 0, with the three |Δy|
-above a floor of 1e-6 × (max y − min y) (round-off and solver noise never count).  A
-resolved smooth curve has its extrema many steps apart; two extrema at adjacent nodes
-are the step-to-step alternation of a negative eigenvalue.  The observed onset is the
-largest α at which x₁ or u zigzags (``observed``, the components the paper plots), or
-at which any component of x, λ or u does (``observed_any``).
-
-**Oscillation index** (a graded measure, for the ordering in α):
-I(y) = mean|Δ³y| / (4 mean|Δy|), clipped to [0, 1]: the total variation of the second
-differences relative to (four times) the total variation of y, per difference.  It is 1 for a pure alternation
-(−1)ⁿ and O((Δt/ℓ)²) for a curve that varies on a time scale ℓ ≫ Δt.
+**Observed onset.**  :func:`ocpstab.oscillation.oscillation_index` measures, per component,
+the largest period-2 zig-zag amplitude (three consecutive increments of alternating sign)
+relative to the component's range; a component oscillates when its index exceeds
+:data:`ocpstab.oscillation.THRESHOLD` (1e-6).  The observed onset is the largest α at which
+x₁ or u (``x[0]`` and ``u[0]``, the components the paper plots) oscillates (``observed``),
+or any component of x, λ or u does (``observed_any``).  The zig-zag *count* reported beside
+the index is the number of windows whose amplitude exceeds that threshold.
 """
 
 from __future__ import annotations
@@ -52,17 +47,20 @@ import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from .errors import InputError
-from .indirect import solve_indirect, step_residual
+from .indirect import solve_indirect
+from .models.jellyfish import alpha_threshold
 from .models.pendulum import pendulum
+from .oscillation import NOISE_RTOL, THRESHOLD, oscillation_index, zigzag_amplitude
 from .problem import Problem
 from .result import Result
 from .scheme import MP, Scheme
+from .stability import analyse_result
 
 __all__ = [
     "FIG4_ALPHAS",
@@ -72,113 +70,28 @@ __all__ = [
     "fig4_data",
     "onset_study",
     "onset_table",
-    "oscillation_index",
     "pendulum_study",
-    "transfer_eigenvalues",
-    "zigzag_count",
+    "reproduce_fig4",
 ]
 
 #: The three control weights of the paper's Fig. 4.
 FIG4_ALPHAS = (1e-2, 1e-3, 1e-4)
 
+#: Names of x₁ and u in :attr:`ocpstab.oscillation.OscillationIndex.per_component`.
+X1, U = "x[0]", "u[0]"
+
 #: ``solve_direct(problem, dt, scheme, params) -> Result``, e.g. ``ocpstab.direct.solve_direct``.
 DirectSolver = Callable[[Problem, float, Scheme, Mapping[str, float]], Result]
 
 
-# ------------------------------------------------------------------ measures
-def oscillation_index(y: np.ndarray, floor: float = 1e-12) -> float:
-    """I(y) = mean|Δ³y| / (4 mean|Δy|), clipped to [0, 1]; 0 for a (numerically) constant y.
-
-    Parameters
-    ----------
-    y : array_like, shape (n,)
-        A trajectory sampled on a uniform grid.
-    floor : float
-        Below ``floor × max(1, max|y|)`` total variation, y counts as constant.
-    """
+def _zigzag_count(y: np.ndarray) -> int:
+    """Windows of ``zigzag_amplitude(y)`` above THRESHOLD × range (> 0 exactly when the index exceeds THRESHOLD)."""
     y = np.asarray(y, dtype=float).ravel()
-    if y.size < 4:
-        return 0.0
-    tv = float(np.abs(np.diff(y)).sum())
-    if tv <= floor * max(1.0, float(np.abs(y).max())):
-        return 0.0
-    return min(1.0, float(np.abs(np.diff(y, 3)).mean() / (4.0 * np.abs(np.diff(y)).mean())))
-
-
-def zigzag_count(y: np.ndarray, floor: float = 1e-6) -> int:
-    """Number of n with two consecutive reversals of the increments (Δyₙ Δyₙ₊₁ < 0 and Δyₙ₊₁ Δyₙ₊₂ < 0).
-
-    Increments below ``floor × (max y − min y)`` never count.
-    """
-    y = np.asarray(y, dtype=float).ravel()
-    d = np.diff(y)
-    if d.size < 3:
+    if y.size == 0 or not np.all(np.isfinite(y)):
         return 0
-    big = np.abs(d) > floor * max(float(np.ptp(y)), np.finfo(float).tiny)
-    rev = (d[:-1] * d[1:] < 0) & big[:-1] & big[1:]
-    return int(np.sum(rev[:-1] & rev[1:]))
-
-
-# ------------------------------------------------------------------ linearisation
-_JAC_CACHE: dict[tuple[int, int], tuple[Problem, ca.Function]] = {}
-
-
-def _step_jacobians(problem: Problem, N: int) -> ca.Function:
-    """(∂r/∂z_prev, ∂r/∂(z_next, u)) of the step residual, mapped over N steps (cached per problem and N)."""
-    key = (id(problem), N)
-    hit = _JAC_CACHE.get(key)
-    if hit is not None and hit[0] is problem:
-        return hit[1]
-    F = step_residual(problem)
-    zp, zn = ca.SX.sym("zp", 2 * problem.nx), ca.SX.sym("zn", 2 * problem.nx)
-    u = ca.SX.sym("u", problem.nu)
-    dt, tx, tl = ca.SX.sym("dt"), ca.SX.sym("tau"), ca.SX.sym("tau_lam")
-    p = ca.SX.sym("p", problem.p.numel())
-    r = F(zp, zn, u, dt, tx, tl, p)
-    J = ca.Function("step_jac", [zp, zn, u, dt, tx, tl, p], [ca.jacobian(r, zp), ca.jacobian(r, ca.vertcat(zn, u))])
-    if len(_JAC_CACHE) > 64:
-        _JAC_CACHE.clear()
-    _JAC_CACHE[key] = (problem, J.map(N))
-    return _JAC_CACHE[key][1]
-
-
-def transfer_matrices(problem: Problem, result: Result) -> np.ndarray:
-    """One-step transfer matrices M_n of the linearised discrete Euler–Lagrange system.
-
-    Returns
-    -------
-    ndarray, shape (N, 2 nₓ, 2 nₓ)
-        δz_n = M_n δz_{n−1}, z = (x, λ), with the control eliminated (see the module Notes).
-    """
-    if result.lam.shape[0] != result.t.size:
-        raise InputError("`result` must carry nodal costates (an indirect result)")
-    nx, nu, N = problem.nx, problem.nu, result.t.size - 1
-    Z = np.hstack([result.x, result.lam]).T
-    A, B = _step_jacobians(problem, N)(
-        Z[:, :-1],
-        Z[:, 1:],
-        result.u.T,
-        result.dt,
-        result.scheme.tau_x,
-        result.scheme.tau_lam,
-        problem.parameter_vector(result.params),
-    )
-    nr, nz = 2 * nx + nu, 2 * nx
-    A = np.asarray(A).reshape(nr, N, nz).transpose(1, 0, 2)
-    B = np.asarray(B).reshape(nr, N, nr).transpose(1, 0, 2)
-    return -np.linalg.solve(B, A)[:, :nz, :]
-
-
-def transfer_eigenvalues(problem: Problem, result: Result) -> np.ndarray:
-    """Eigenvalues of every step's transfer matrix, shape (N, 2 nₓ), complex."""
-    return np.linalg.eigvals(transfer_matrices(problem, result))
-
-
-def negative_real_steps(eigenvalues: np.ndarray, rtol: float = 1e-8) -> np.ndarray:
-    """Indices of the steps whose transfer matrix has a real negative eigenvalue."""
-    e = np.asarray(eigenvalues)
-    neg = (e.real < 0) & (np.abs(e.imag) <= rtol * np.abs(e))
-    return np.flatnonzero(neg.any(axis=1))
+    a = zigzag_amplitude(y, noise_rtol=NOISE_RTOL)
+    span = float(np.ptp(y))
+    return int(np.sum(a > THRESHOLD * span)) if span > 0 else 0
 
 
 # ------------------------------------------------------------------ Fig. 4
@@ -212,8 +125,10 @@ def fig4_data(
     -------
     dict
         ``dt``, ``params`` and ``curves``: one entry per α with ``indirect`` (and
-        ``direct``) each holding t, x1, t_u, u, success, status, residual, solve_s,
-        oscillation {x1, u} (index) and zigzag {x1, u}; plus ``diff_direct_indirect``
+        ``direct``) each holding t, x1, t_u, u, y2, success, status, residual, solve_s,
+        oscillation {x1, u} (the per-component index of :func:`ocpstab.oscillation.oscillation_index`),
+        zigzag {x1, u} (the number of zig-zags above its threshold) and oscillation_max
+        {value, component} (the index over every component); plus ``diff_direct_indirect``
         (max |Δx|, |Δu|) when both were solved, and ``reference`` (the fine-grid
         curve) when `reference_dt` is given.
     """
@@ -242,6 +157,7 @@ def fig4_data(
 
 def _curve(r: Result) -> dict[str, Any]:
     x1, u = r.x[:, 0], r.u[:, 0]
+    idx = oscillation_index(r)
     return {
         "method": r.method,
         "t": r.t,
@@ -253,20 +169,15 @@ def _curve(r: Result) -> dict[str, Any]:
         "status": r.status.value,
         "residual": r.residual,
         "solve_s": r.solve_s,
-        "oscillation": {"x1": oscillation_index(x1), "u": oscillation_index(u)},
-        "zigzag": {"x1": zigzag_count(x1), "u": zigzag_count(u)},
+        "oscillation": {"x1": idx.per_component[X1], "u": idx.per_component[U]},
+        "zigzag": {"x1": _zigzag_count(x1), "u": _zigzag_count(u)},
+        "oscillation_max": {"value": idx.value, "component": idx.component},
     }
 
 
 # ------------------------------------------------------------------ onset
 #: The onset criteria of :func:`onset_study`, in order.
 ONSET_KEYS = ("predicted", "predicted_sustained", "observed", "observed_any")
-
-
-def _components(problem: Problem, r: Result) -> list[tuple[str, np.ndarray]]:
-    out = [(name, r.x[:, i]) for i, name in enumerate(problem.state_names)]
-    out += [(f"lam_{name}", r.lam[:, i]) for i, name in enumerate(problem.state_names)]
-    return out + [(name, r.u[:, j]) for j, name in enumerate(problem.control_names)]
 
 
 @dataclass(frozen=True)
@@ -296,7 +207,7 @@ def onset_study(
     rtol: float = 0.01,
     problem: Problem | None = None,
 ) -> dict[str, Any]:
-    """Predicted (linearisation) and observed (zigzag) onset α of indirect MP, by sweep and bisection.
+    """Predicted (linearisation) and observed (zig-zag) onset α of indirect MP, by sweep and bisection.
 
     The sweep runs from the largest α down (each solve warm-started from the previous
     one); the first grid interval where a criterion switches on is bisected
@@ -306,10 +217,13 @@ def onset_study(
     -------
     dict
         ``predicted``, ``predicted_sustained``, ``observed`` and ``observed_any`` (each an
-        :class:`Onset`), ``sweep`` (per α: success, negative-eigenvalue steps, zigzags of
-        x1 and u, the components that zigzag, oscillation indices),
-        ``dt``, ``solves`` and ``paper_rule`` (α_th,MP of the jellyfish formula at this
-        Δt with m = b = 1, the paper's "conservative" O(Δt²) rule).
+        :class:`Onset`), ``sweep`` (per α: success; ``oscillatory_steps``, the 1-based
+        steps that :func:`ocpstab.stability.analyse_result` calls oscillatory; ``zigzag``
+        {x1, u}, the zig-zag counts; ``zigzag_any``, the components whose index exceeds
+        the threshold, named as in :func:`ocpstab.oscillation.oscillation_index`;
+        ``oscillation`` {x1, u}, the indices), ``dt``, ``alpha_range``, ``solves`` and
+        ``paper_rule`` (α_th,MP of the jellyfish formula at this Δt with m = b = 1, the
+        paper's "conservative" O(Δt²) rule).
     """
     problem = problem or pendulum()
     lo, hi = alpha_range
@@ -333,25 +247,26 @@ def onset_study(
         rec: dict[str, Any] = {"alpha": alpha, "success": r.success}
         if r.success:
             last[0] = r
-            neg = negative_real_steps(transfer_eigenvalues(problem, r))
+            steps = np.flatnonzero(analyse_result(problem, r).oscillatory) + 1
+            idx = oscillation_index(r)
             rec.update(
-                negative_steps=neg.tolist(),
-                zigzag={"x1": zigzag_count(r.x[:, 0]), "u": zigzag_count(r.u[:, 0])},
-                zigzag_any=[name for name, y in _components(problem, r) if zigzag_count(y) > 0],
-                oscillation={"x1": oscillation_index(r.x[:, 0]), "u": oscillation_index(r.u[:, 0])},
+                oscillatory_steps=steps.tolist(),
+                zigzag={"x1": _zigzag_count(r.x[:, 0]), "u": _zigzag_count(r.u[:, 0])},
+                zigzag_any=[name for name, v in idx.per_component.items() if v > THRESHOLD],
+                oscillation={"x1": idx.per_component[X1], "u": idx.per_component[U]},
             )
         cache[alpha] = rec
         return rec
 
     def predicted(rec: dict[str, Any]) -> bool:
-        return rec["success"] and len(rec["negative_steps"]) > 0
+        return rec["success"] and len(rec["oscillatory_steps"]) > 0
 
     def sustained(rec: dict[str, Any]) -> bool:
-        steps = rec["negative_steps"] if rec["success"] else []
+        steps = rec["oscillatory_steps"] if rec["success"] else []
         return any(b == a + 1 for a, b in itertools.pairwise(steps))
 
     def observed(rec: dict[str, Any]) -> bool:
-        return rec["success"] and (rec["zigzag"]["x1"] > 0 or rec["zigzag"]["u"] > 0)
+        return rec["success"] and max(rec["oscillation"].values()) > THRESHOLD
 
     def observed_any(rec: dict[str, Any]) -> bool:
         return rec["success"] and len(rec["zigzag_any"]) > 0
@@ -360,15 +275,14 @@ def onset_study(
     sweep = [probe(a) for a in grid]
     out: dict[str, Any] = {"dt": float(dt), "alpha_range": [lo, hi], "sweep": sweep}
     for name, test, text in (
-        ("predicted", predicted, "some step's transfer matrix has a real negative eigenvalue"),
-        ("predicted_sustained", sustained, "two consecutive steps have a real negative eigenvalue"),
-        ("observed", observed, "x1 or u zigzags (two consecutive reversals of the increments)"),
-        ("observed_any", observed_any, "some component of x, λ or u zigzags"),
+        ("predicted", predicted, "some step's linearisation has an oscillatory mode (stability.analyse_result)"),
+        ("predicted_sustained", sustained, "two consecutive steps have an oscillatory mode"),
+        ("observed", observed, f"the oscillation index of x1 or u exceeds {THRESHOLD:g}"),
+        ("observed_any", observed_any, f"the oscillation index of some component of x, λ or u exceeds {THRESHOLD:g}"),
     ):
         out[name] = _bisect(grid, probe, test, rtol, text, last)
     out["solves"] = solves
-    c = 0.5
-    out["paper_rule"] = (c * dt) ** 2 / (1.0 - (c * dt) ** 2) if c * dt < 1 else None
+    out["paper_rule"] = alpha_threshold(0.5, dt)
     return out
 
 
@@ -406,15 +320,18 @@ def onset_table(
         Per Δt: ``dt``, one α (or None) per :data:`ONSET_KEYS` and their brackets, ``paper_rule`` and ``solves``.
     """
     problem = problem or pendulum()
-    rows = []
-    for dt in dts:
-        o = onset_study(float(dt), params, alpha_range=alpha_range, points=points, problem=problem)
-        row: dict[str, Any] = {"dt": float(dt), "paper_rule": o["paper_rule"], "solves": o["solves"]}
-        for key in ONSET_KEYS:
-            row[key] = o[key].alpha
-            row[key + "_bracket"] = list(o[key].bracket) if o[key].bracket else None
-        rows.append(row)
-    return rows
+    return [
+        _table_row(onset_study(float(dt), params, alpha_range=alpha_range, points=points, problem=problem))
+        for dt in dts
+    ]
+
+
+def _table_row(o: Mapping[str, Any]) -> dict[str, Any]:
+    row: dict[str, Any] = {"dt": o["dt"], "paper_rule": o["paper_rule"], "solves": o["solves"]}
+    for key in ONSET_KEYS:
+        row[key] = o[key].alpha
+        row[key + "_bracket"] = list(o[key].bracket) if o[key].bracket else None
+    return row
 
 
 def convergence_study(
@@ -477,14 +394,23 @@ def pendulum_study(
         Onsets as dicts), ``onset_table`` (see :func:`onset_table`), ``convergence``
         (see :func:`convergence_study`) and ``timing`` {fig4_s, onset_s, onset_table_s,
         convergence_s, total_s}.
+
+    Notes
+    -----
+    The study at `dt` is made once: when `dt` is one of `onset_dts` its table row is
+    taken from it (``onset_table_s`` then times the other Δt only).
     """
     problem = pendulum()
     t0 = time.perf_counter()
     fig4 = fig4_data(dt=dt, params=params, solve_direct=solve_direct, problem=problem)
     t1 = time.perf_counter()
-    onset = onset_study(dt, params, points=onset_points, problem=problem)
+    studies = {float(dt): onset_study(dt, params, points=onset_points, problem=problem)}
+    onset = studies[float(dt)]
     t2 = time.perf_counter()
-    table = onset_table(onset_dts, params, problem=problem) if onset_dts else []
+    for d in onset_dts:
+        if float(d) not in studies:
+            studies[float(d)] = onset_study(float(d), params, points=onset_points, problem=problem)
+    table = [_table_row(studies[float(d)]) for d in onset_dts]
     t3 = time.perf_counter()
     conv = convergence_study(params=params, solve_direct=solve_direct, problem=problem)
     t4 = time.perf_counter()
@@ -494,3 +420,176 @@ def pendulum_study(
     timing = {"fig4_s": t1 - t0, "onset_s": t2 - t1, "onset_table_s": t3 - t2, "convergence_s": t4 - t3}
     timing["total_s"] = t4 - t0
     return {"fig4": fig4, "onset": onset, "onset_table": table, "convergence": conv, "timing": timing}
+
+
+# ------------------------------------------------------------------ ocpstab reproduce
+def reproduce_fig4(folder: Path) -> dict[str, Any]:
+    """Fig. 4 and the pendulum's onset study for ``ocpstab reproduce``, written into `folder`.
+
+    Runs :func:`pendulum_study` with the direct solver :func:`ocpstab.direct.solve_direct`
+    and writes, each atomically: ``fig4_pendulum.png/.pdf/.json`` (x₁, u, y₂ for the three
+    α, MP, indirect and direct, with a Δt = 0.0125 reference; the data with the
+    convergence study) and ``fig4_onset.png/.pdf/.json`` (predicted and observed onset α
+    against Δt beside the paper's O(Δt²) rule; the data with the Δt = 0.2 sweep).
+
+    Parameters
+    ----------
+    folder : Path
+        An existing, writable folder.
+
+    Returns
+    -------
+    dict
+        ``files`` (names written), ``caption`` (one line for REPORT.md's figure table),
+        ``report`` (the markdown lines of REPORT.md's pendulum section) and ``timing``
+        (that of :func:`pendulum_study`).
+    """
+    from ._io import save_figure, write_json
+    from .direct import solve_direct
+    from .plots import plot_pendulum_fig4, plot_pendulum_onset, plt
+
+    folder = Path(folder)
+    study = pendulum_study(solve_direct=solve_direct)
+    outputs = (
+        ("fig4_pendulum", plot_pendulum_fig4, study["fig4"], {**study["fig4"], "convergence": study["convergence"]}),
+        (
+            "fig4_onset",
+            plot_pendulum_onset,
+            study["onset_table"],
+            {"onset_table": study["onset_table"], "onset_at_dt": study["onset"], "threshold": THRESHOLD},
+        ),
+    )
+    files: list[str] = []
+    for stem, plot, plotted, data in outputs:
+        fig = plot(plotted)
+        try:
+            save_figure(fig, folder / f"{stem}.png", dpi=130)
+            save_figure(fig, folder / f"{stem}.pdf")
+        finally:
+            plt.close(fig)
+        write_json(folder / f"{stem}.json", data)
+        files += [f"{stem}.png", f"{stem}.pdf", f"{stem}.json"]
+    caption = (
+        "elastic inverted pendulum, MP, Δt = 0.2: x₁, u and y₂ for α = 1e-2, 1e-3, 1e-4, indirect (dots) and direct (×)"
+        " over a Δt = 0.0125 reference; `fig4_onset.*`: predicted and observed onset α against Δt beside the paper's"
+        " O(Δt²) rule"
+    )
+    return {"files": files, "caption": caption, "report": _report_lines(study), "timing": study["timing"]}
+
+
+def _e(v: float | None, digits: int = 3) -> str:
+    return "none" if v is None or not math.isfinite(v) else f"{v:.{digits}g}"
+
+
+def _label(problem: Problem, key: str) -> str:
+    """``x[3]`` -> ``vx2``, ``lam[0]`` -> ``λ_x1``, ``u[0]`` -> ``u`` (names of `problem`)."""
+    kind, index = key.rstrip("]").split("[")
+    names = problem.control_names if kind == "u" else problem.state_names
+    name = names[int(index)]
+    return f"λ_{name}" if kind == "lam" else name
+
+
+def _report_lines(study: Mapping[str, Any]) -> list[str]:
+    """REPORT.md section 4, from the numbers of :func:`pendulum_study`; the prose states only what they show."""
+    problem = pendulum()
+    fig4, conv, table, onset = study["fig4"], study["convergence"], study["onset_table"], study["onset"]
+    par = fig4["params"]
+    L = [
+        f"Two masses joined by a spring (k = {par['k']:g}, rest length l_o = {par['lo']:g}); mass 1 slides on the",
+        f"x-axis at the controlled velocity u, mass 2 is to be held at height x_t = {par['xt']:g}; T = {par['T']:g}"
+        " (model and modelling decisions: docs/models/pendulum.md). MP, indirect (rootfinder) and direct (Ipopt),",
+        f"Δt = {fig4['dt']:g}; `fig4_pendulum.png`. The oscillation index of a component is its largest period-2",
+        "zig-zag amplitude over its range (`ocpstab.oscillation`); the zig-zag count is the number of windows"
+        f" above the threshold {THRESHOLD:g}.",
+        "",
+        "| α | indirect: success, residual | direct: success, residual | index x₁ | index u | zig-zags x₁ / u |"
+        " max abs(direct − indirect): x, u |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for c in fig4["curves"]:
+        ind, dr = c["indirect"], c.get("direct")
+        diff = c.get("diff_direct_indirect")
+        L.append(
+            f"| {c['alpha']:g} | {ind['success']}, {_e(ind['residual'], 2)} | "
+            + (f"{dr['success']}, {_e(dr['residual'], 2)}" if dr else "not solved")
+            + f" | {ind['oscillation']['x1']:.3g} | {ind['oscillation']['u']:.3g} | "
+            f"{ind['zigzag']['x1']} / {ind['zigzag']['u']} | "
+            + (f"{diff['x']:.2g}, {diff['u']:.2g} |" if diff else "— |")
+        )
+    x1 = [c["indirect"]["oscillation"]["x1"] for c in fig4["curves"]]
+    u = [c["indirect"]["oscillation"]["u"] for c in fig4["curves"]]
+    grows = all(a < b for a, b in itertools.pairwise(x1)) and all(a < b for a, b in itertools.pairwise(u))
+    alphas = ", ".join(f"{c['alpha']:g}" for c in fig4["curves"])
+    ref = [c["reference"] for c in fig4["curves"] if "reference" in c]
+    L += [
+        "",
+        f"As α falls ({alphas}) the index of x₁ ({', '.join(f'{v:.3g}' for v in x1)}) and of u"
+        f" ({', '.join(f'{v:.3g}' for v in u)}) {'grows' if grows else 'does not grow monotonically'}"
+        + (
+            f"; on the Δt = {ref[0]['dt']:g} reference solutions it is at most"
+            f" {max(max(r['oscillation'].values()) for r in ref):.2g} for x₁ and u."
+            if ref
+            else "."
+        ),
+        "",
+    ]
+    for method in ("indirect", "direct"):
+        if method in conv:
+            m = conv[method]
+            L.append(
+                f"Convergence, {method} MP at α = {conv['alpha']:g}: max state error at the common nodes against"
+                f" Δt = {conv['ref_dt']:g} for Δt = {', '.join(f'{d:g}' for d in conv['dts'])}:"
+                f" {', '.join(_e(e) for e in m['errors'])}; slope {_e(m['slope'])} (2 expected)."
+            )
+            L.append("")
+    L += [
+        "Onset of oscillation against Δt (indirect MP; α swept on [1e-4, 1e-1] and the first switch bisected to 1 %).",
+        "*Predicted*: the largest α at which some step of the linearisation along the computed solution has an",
+        "oscillatory mode (`ocpstab.stability.analyse_result`: an eigenvalue on the negative real axis whose",
+        "continuous counterpart is real), or two consecutive steps do. *Observed*: the largest α at which the index of",
+        "x₁ or u, or of any component of x, λ, u, exceeds the threshold. The paper's rule is the jellyfish's",
+        "α_th,MP = (Δt/2)² / (1 − (Δt/2)²) (m = b = 1).",
+        "",
+        "| Δt | predicted: some step | predicted: two steps | observed: x₁ or u | observed: any of x, λ, u |"
+        " paper's rule | observed (x₁, u) / predicted | paper's rule / observed (x₁, u) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    ratio: dict[float, float | None] = {}
+    for row in table:
+        pred, obs, rule = row["predicted"], row["observed"], row["paper_rule"]
+        ratio[row["dt"]] = obs / pred if pred and obs else None
+        paper = rule / obs if rule and obs else None
+        L.append(
+            f"| {row['dt']:g} | {_e(pred)} | {_e(row['predicted_sustained'])} | {_e(obs)} | {_e(row['observed_any'])}"
+            f" | {_e(rule)} | {_e(ratio[row['dt']])} | {_e(paper)} |"
+        )
+    close = [d for d, r in ratio.items() if r is not None and abs(r - 1) <= 0.1]
+    far = [d for d, r in ratio.items() if r is not None and abs(r - 1) > 0.1]
+    L.append("")
+    text = []
+    if close:
+        rules = [row["paper_rule"] / row["observed"] for row in table if row["dt"] in close and row["paper_rule"]]
+        text.append(
+            f"At Δt = {', '.join(f'{d:g}' for d in close)} the observed onset of x₁ or u is within"
+            f" {max(abs(ratio[d] - 1) for d in close):.0%} of the predicted one"
+            + (
+                f", and the paper's rule is {min(rules):.2f}–{max(rules):.2f} times the observed onset."
+                if rules
+                else "."
+            )
+        )
+    if far:
+        text.append(
+            f"At Δt = {', '.join(f'{d:g}' for d in far)} the two differ: observed over predicted is"
+            f" {', '.join(f'{ratio[d]:.2g}' for d in far)}."
+        )
+    hits = [rec for rec in onset["sweep"] if rec["success"] and rec.get("zigzag_any")]
+    if hits:
+        top = max(hits, key=lambda rec: rec["alpha"])
+        names = ", ".join(_label(problem, k) for k in top["zigzag_any"])
+        text.append(
+            f"On the Δt = {onset['dt']:g} sweep, at the largest α where some component oscillates"
+            f" ({top['alpha']:.3g}), the components that do are: {names}."
+        )
+    L.append(" ".join(text))
+    return L

@@ -8,6 +8,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import matplotlib.ticker
 import numpy as np
 
 from .result import Result
@@ -135,37 +136,45 @@ def plot_pendulum_fig4(data: dict):
     data : dict
         The output of :func:`ocpstab.pendulum_study.fig4_data`.
     """
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+    from matplotlib.lines import Line2D
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    handles = []
     for c, color in zip(data["curves"], colors):
         ind = c["indirect"]
-        label = f"α = {c['alpha']:g}"
-        for ax, key, tkey in ((axes[0], "x1", "t"), (axes[2], "y2", "t")):
+        handles.append(Line2D([], [], color=color, marker="o", ms=4, lw=1.4, label=f"α = {c['alpha']:g}"))
+        for ax, key, tkey in ((axes[0], "x1", "t"), (axes[1], "u", "t_u"), (axes[2], "y2", "t")):
             if "reference" in c:
-                ax.plot(c["reference"][tkey], c["reference"][key], "-", color=color, lw=0.8, alpha=0.45)
-            ax.plot(ind[tkey], ind[key], "o-", color=color, ms=3.5, lw=1.2, label=f"{label}, indirect")
+                ax.plot(c["reference"][tkey], c["reference"][key], "-", color=color, lw=0.9, alpha=0.4)
+            ax.plot(ind[tkey], ind[key], "o-", color=color, ms=4, lw=1.4, zorder=3)
             if "direct" in c:
-                ax.plot(c["direct"][tkey], c["direct"][key], "x", color="k", ms=5, mew=0.8)
-        if "reference" in c:
-            axes[1].plot(c["reference"]["t_u"], c["reference"]["u"], "-", color=color, lw=0.8, alpha=0.45)
-        axes[1].plot(ind["t_u"], ind["u"], "o-", color=color, ms=3.5, lw=1.2, label=label)
-        if "direct" in c:
-            axes[1].plot(c["direct"]["t_u"], c["direct"]["u"], "x", color="k", ms=5, mew=0.8)
+                ax.plot(c["direct"][tkey], c["direct"][key], "x", color="k", ms=4.5, mew=0.9, zorder=4)
     coarse = np.concatenate([c["indirect"]["u"] for c in data["curves"]])
     if coarse.size and np.all(np.isfinite(coarse)):
         pad = 0.15 * (coarse.max() - coarse.min() + 1e-12)
         axes[1].set_ylim(coarse.min() - pad, coarse.max() + pad)  # the fine grid's initial spike is clipped
-    axes[2].axhline(data["params"]["xt"], color="k", ls=":", lw=1, label="target x_t")
-    for ax, name in zip(axes, ("x₁ (mass 1)", "u = ẋ₁", "y₂ (mass 2)")):
+    axes[2].axhline(data["params"]["xt"], color="k", ls=":", lw=1)
+    handles.append(Line2D([], [], color="0.3", marker="o", ms=4, lw=1.4, label=f"indirect, Δt = {data['dt']:g}"))
+    if any("direct" in c for c in data["curves"]):
+        handles.append(Line2D([], [], color="k", marker="x", ms=5, mew=0.9, ls="none", label="direct (Ipopt)"))
+    ref = next((c["reference"]["dt"] for c in data["curves"] if "reference" in c), None)
+    if ref:
+        handles.append(Line2D([], [], color="0.3", lw=0.9, alpha=0.5, label=f"indirect, Δt = {ref:g} (reference)"))
+    handles.append(Line2D([], [], color="k", ls=":", lw=1, label="target height x_t"))
+    titles = (
+        "(a) x₁: position of mass 1 (the paper's Fig. 4)",
+        "(b) u = ẋ₁: velocity of mass 1",
+        "(c) y₂: height of mass 2",
+    )
+    for ax, name, title in zip(axes, ("x₁", "u", "y₂"), titles):
         ax.set_xlabel("t")
         ax.set_ylabel(name)
+        ax.set_title(title, fontsize=10)
         ax.grid(alpha=0.3)
-    ref = next((c["reference"]["dt"] for c in data["curves"] if "reference" in c), None)
-    extra = "; black ×: direct" if any("direct" in c for c in data["curves"]) else ""
-    extra += f"; thin: Δt = {ref:g}" if ref else ""
-    axes[0].legend(fontsize=8)
-    fig.suptitle(f"Elastic inverted pendulum, MP, Δt = {data['dt']:g} (dots: indirect{extra})")
-    fig.tight_layout()
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=9, frameon=False)
+    fig.suptitle(f"Elastic inverted pendulum, mid-point rule (MP), Δt = {data['dt']:g}")
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     return fig
 
 
@@ -180,15 +189,17 @@ def plot_pendulum_onset(table: Sequence[dict]):
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     dts = np.array([row["dt"] for row in table])
     series = (
-        ("predicted", "o-", "predicted: some step has a negative real eigenvalue"),
+        ("predicted", "o-", "predicted: some step has an oscillatory mode"),
         ("predicted_sustained", "s--", "predicted: two consecutive steps"),
-        ("observed", "^-", "observed: x₁ or u zigzags"),
-        ("observed_any", "v-", "observed: any of x, λ, u zigzags"),
-        ("paper_rule", "k:", "paper's rule (jellyfish α_th,MP formula, m = b = 1)"),
+        ("observed", "^-", "observed: x₁ or u oscillates"),
+        ("observed_any", "v-", "observed: some component of x, λ, u oscillates"),
+        ("paper_rule", "k:", "paper's rule: jellyfish α_th,MP = (Δt/2)² / (1 − (Δt/2)²)"),
     )
     for key, style, label in series:
         vals = np.array([np.nan if row.get(key) is None else row[key] for row in table], dtype=float)
         ax.loglog(dts, vals, style, ms=5, lw=1.2, label=label)
+    ax.set_xticks(dts, [f"{d:g}" for d in dts])
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel("Δt")
     ax.set_ylabel("onset α (oscillation below)")
     ax.set_title("Elastic inverted pendulum, indirect MP: onset of oscillation")

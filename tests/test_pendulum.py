@@ -6,13 +6,9 @@ import pytest
 
 from ocpstab import MP, Scheme, solve_indirect
 from ocpstab.models import MODELS, jellyfish, pendulum
-from ocpstab.pendulum_study import (
-    fig4_data,
-    onset_study,
-    oscillation_index,
-    transfer_matrices,
-    zigzag_count,
-)
+from ocpstab.oscillation import THRESHOLD, oscillation_index
+from ocpstab.pendulum_study import fig4_data, onset_study
+from ocpstab.stability import analyse_result, linearised_transfer_matrices
 
 PAR = {"m2": 1.0, "k": 1.0, "a": 1.0, "lo": 3.0, "xt": 2.0}
 X0 = np.array([0.0, 0.3, 1.0, 0.0, 0.0])
@@ -173,35 +169,41 @@ def tv2(y):
     return np.abs(np.diff(y, 2)).sum() / np.ptp(y)
 
 
+def adjacent_extrema(y):
+    """Number of n where the increments reverse sign twice in a row (extrema at adjacent nodes), by hand."""
+    d = np.diff(y)
+    big = np.abs(d) > 1e-6 * np.ptp(y)
+    rev = (d[:-1] * d[1:] < 0) & big[:-1] & big[1:]
+    return int(np.sum(rev[:-1] & rev[1:]))
+
+
 def test_oscillation_of_x1_and_u_grows_as_alpha_falls(pend):
+    """Issue 5: the oscillation index of x₁ and of u grows as α falls 1e-2 → 1e-3 → 1e-4."""
     rs = [solve_indirect(pend, 0.2, MP, {"alpha": a}) for a in ALPHAS]
     assert all(r.success for r in rs)
-    for series in (lambda r: r.x[:, 0], lambda r: r.u[:, 0]):
+    index = [oscillation_index(r).per_component for r in rs]
+    for name, series in (("x[0]", lambda r: r.x[:, 0]), ("u[0]", lambda r: r.u[:, 0])):
         m = [tv2(series(r)) for r in rs]
         assert m[0] < m[1] < m[2], m
-        idx = [oscillation_index(series(r)) for r in rs]
-        assert idx[0] < idx[1] < idx[2], idx
-    # the paper's pattern: smooth at 1e-2, oscillating (adjacent extrema) at 1e-4
-    assert zigzag_count(rs[0].x[:, 0]) == 0 and zigzag_count(rs[0].u[:, 0]) == 0
-    assert zigzag_count(rs[2].x[:, 0]) > 0 and zigzag_count(rs[2].u[:, 0]) > 0
-
-
-def test_refined_oscillation_index_grows_as_alpha_falls(pend):
-    osc = pytest.importorskip("ocpstab.oscillation")
-    rs = [solve_indirect(pend, 0.2, MP, {"alpha": a}) for a in ALPHAS]
-    values = [osc.oscillation_index({"x": r.x[:, :1], "u": r.u}).value for r in rs]
+        idx = [i[name] for i in index]
+        assert idx[0] < idx[1] < idx[2], (name, idx)
+        # the paper's pattern: smooth at 1e-2, oscillating (extrema at adjacent nodes) at 1e-4
+        assert adjacent_extrema(series(rs[0])) == 0 and idx[0] <= THRESHOLD
+        assert adjacent_extrema(series(rs[2])) > 0 and idx[2] > THRESHOLD
+    values = [oscillation_index({"x": r.x[:, :1], "u": r.u}).value for r in rs]
     assert values[0] < values[1] < values[2], values
 
 
-def test_oscillation_measures_on_known_signals():
-    n = np.arange(41)
-    assert oscillation_index((-1.0) ** n) == pytest.approx(1.0)
-    t = np.linspace(0, 1, 401)
-    assert oscillation_index(np.sin(2 * np.pi * t)) < (2 * np.pi / 400) ** 2
-    assert oscillation_index(np.ones(10)) == 0.0
-    assert zigzag_count(np.sin(2 * np.pi * t)) == 0
-    assert zigzag_count(np.array([0, 1, 0, 1, 0.0])) == 2
-    assert zigzag_count(1.0 + 1e-9 * (-1.0) ** n + t[:41]) == 0  # below the noise floor
+def test_fig4_zigzag_counts_are_the_adjacent_extrema(pend):
+    """The zig-zag counts fig4_data reports (from ocpstab.oscillation) equal the hand count here."""
+    data = fig4_data(reference_dt=None)
+    for c in data["curves"]:
+        ind = c["indirect"]
+        assert ind["zigzag"]["x1"] == adjacent_extrema(ind["x1"])
+        assert ind["zigzag"]["u"] == adjacent_extrema(ind["u"])
+        assert (ind["zigzag"]["x1"] > 0) == (ind["oscillation"]["x1"] > THRESHOLD)
+    counts = [c["indirect"]["zigzag"]["x1"] for c in data["curves"]]
+    assert counts[0] == 0 < counts[2], counts
 
 
 def _errors(solve, dts, ref_dt, alpha):
@@ -292,17 +294,34 @@ def test_transfer_matrix_is_the_papers_A_on_the_jellyfish():
     r = solve_indirect(jelly, dt, MP, {"alpha": alpha})
     p, q, s = 1 + 2 / dt, 1 - 2 / dt, 1 / alpha  # Eq. 14 with m = b = 1
     A = -1 / (s + p * q) * np.array([[s + q * q, -s * (p - q)], [-(p - q), s + p * p]])
-    M = transfer_matrices(jelly, r)
+    M, _, _ = linearised_transfer_matrices(jelly, r)
     assert np.abs(M - A).max() < 1e-10 * np.abs(A).max()
 
 
 def test_pendulum_transfer_matrices_are_symplectic(pend):
     """MP is a symplectic map: every linearised step has det M = 1 and MᵀΩM = Ω."""
     r = solve_indirect(pend, 0.2, MP, {"alpha": 1e-3})
-    M = transfer_matrices(pend, r)
+    M, _, _ = linearised_transfer_matrices(pend, r)
     omega = np.block([[np.zeros((5, 5)), np.eye(5)], [-np.eye(5), np.zeros((5, 5))]])
     for Mn in M:
         assert np.abs(Mn.T @ omega @ Mn - omega).max() < 1e-8 * np.abs(Mn).max() ** 2
+
+
+@pytest.mark.parametrize("dt", [0.4, 0.2, 0.1])
+def test_oscillatory_steps_are_those_with_a_real_negative_eigenvalue(pend, dt):
+    """On the pendulum, analyse_result's classification is "M_n has a real negative eigenvalue" (numpy's)."""
+    guess, seen = None, set()
+    for alpha in np.geomspace(1e-1, 1e-4, 10):
+        r = solve_indirect(pend, dt, MP, {"alpha": float(alpha)}, guess=guess)
+        assert r.success, r.message
+        guess = r
+        M, _, _ = linearised_transfer_matrices(pend, r)
+        e = np.linalg.eigvals(M)
+        real_negative = np.any((e.real < 0) & (np.abs(e.imag) <= 1e-8 * np.abs(e)), axis=1)
+        osc = analyse_result(pend, r).oscillatory
+        assert np.array_equal(osc, real_negative), (alpha, np.flatnonzero(osc), np.flatnonzero(real_negative))
+        seen.add(bool(osc.any()))
+    assert seen == {False, True}  # both cases occur on the sweep
 
 
 def test_predicted_onset_is_the_closed_form_on_the_jellyfish():
@@ -323,7 +342,7 @@ def test_pendulum_onsets_bracket_the_papers_pattern(pend):
     lo, hi = out["observed"].bracket
     above = solve_indirect(pend, 0.2, MP, {"alpha": hi})
     below = solve_indirect(pend, 0.2, MP, {"alpha": lo})
-    zig = [max(zigzag_count(r.x[:, 0]), zigzag_count(r.u[:, 0])) for r in (above, below)]
+    zig = [max(adjacent_extrema(r.x[:, 0]), adjacent_extrema(r.u[:, 0])) for r in (above, below)]
     assert zig[0] == 0 and zig[1] > 0
 
 
@@ -368,3 +387,26 @@ def test_onset_table_and_plots_render():
     assert len(fig.axes[0].lines) == 5
     fig2 = plot_pendulum_fig4(fig4_data(alphas=(1e-2,), reference_dt=0.05))
     assert len(fig2.axes) == 3
+
+
+def test_reproduce_fig4_writes_its_files_and_report(tmp_path):
+    import json
+
+    from ocpstab.pendulum_study import reproduce_fig4
+
+    out = reproduce_fig4(tmp_path)
+    names = ["fig4_pendulum", "fig4_onset"]
+    assert out["files"] == [f"{n}.{ext}" for n in names for ext in ("png", "pdf", "json")]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(out["files"])  # no temporary file left
+    data = json.loads((tmp_path / "fig4_pendulum.json").read_text())
+    for c in data["curves"]:
+        assert c["indirect"]["success"] and c["direct"]["success"]
+        assert c["diff_direct_indirect"]["x"] < 1e-8
+    assert data["convergence"]["direct"]["slope"] == pytest.approx(2.0, abs=0.15)
+    onset = json.loads((tmp_path / "fig4_onset.json").read_text())
+    assert [row["dt"] for row in onset["onset_table"]] == [0.4, 0.2, 0.1, 0.05]
+    report = "\n".join(out["report"])
+    rows = [line for line in out["report"] if line.startswith("| ")]
+    assert len(rows) == 2 + 3 + 4  # two headers, three α, four Δt
+    assert "grows" in report and "does not grow" not in report
+    assert isinstance(out["caption"], str) and "\n" not in out["caption"]
