@@ -53,6 +53,7 @@ nav:
       - Indirect versus direct: guide/comparison.md
       - Sweeps and Dask: guide/sweeps.md
       - Examples: guide/examples.md
+      - The elastic inverted pendulum: models/pendulum.md
   - Command line: cli.md
   - API reference:
       - Overview: api/index.md

@@ -526,8 +526,8 @@ def _report_lines(study: Mapping[str, Any]) -> list[str]:
         f"As α falls ({alphas}) the index of x₁ ({', '.join(f'{v:.3g}' for v in x1)}) and of u"
         f" ({', '.join(f'{v:.3g}' for v in u)}) {'grows' if grows else 'does not grow monotonically'}"
         + (
-            f"; on the Δt = {ref[0]['dt']:g} reference solutions it is at most"
-            f" {max(max(r['oscillation'].values()) for r in ref):.2g} for x₁ and u."
+            f"; on the Δt = {ref[0]['dt']:g} reference solutions its largest value for x₁ and u is"
+            f" {max(max(r['oscillation'].values()) for r in ref):.2g}."
             if ref
             else "."
         ),
@@ -579,9 +579,12 @@ def _report_lines(study: Mapping[str, Any]) -> list[str]:
             )
         )
     if far:
+        rows = {row["dt"]: row for row in table}
+        anyc = [rows[d]["observed_any"] / rows[d]["predicted"] if rows[d]["observed_any"] else None for d in far]
         text.append(
-            f"At Δt = {', '.join(f'{d:g}' for d in far)} the two differ: observed over predicted is"
-            f" {', '.join(f'{ratio[d]:.2g}' for d in far)}."
+            f"At Δt = {', '.join(f'{d:g}' for d in far)} the two differ: observed (x₁ or u) over predicted is"
+            f" {', '.join(f'{ratio[d]:.2g}' for d in far)}; observed on any component over predicted is"
+            f" {', '.join(_e(v, 2) for v in anyc)}."
         )
     hits = [rec for rec in onset["sweep"] if rec["success"] and rec.get("zigzag_any")]
     if hits:
