@@ -183,7 +183,6 @@ def fig3(folder: Path, jobs: int | None, progress: bool) -> dict[str, Any]:
     files = _save(fig, folder, "fig3_phase")
     plt.close(fig)
     write_text(folder / "fig3_phase.csv", to_csv(sweep.records))
-    write_json(folder / "fig3_phase.json", {"spec": sweep.spec.to_json(), "notes": list(sweep.notes), "theory": curves})
     # agreement of the observed classes with the theory, per panel
     agree = {}
     for method in ("indirect", "direct"):
@@ -191,11 +190,38 @@ def fig3(folder: Path, jobs: int | None, progress: bool) -> dict[str, Any]:
             sel = [r for r in sweep.records if r["method"] == method and r["tau"] == tau]
             same = sum(1 for r in sel if r["observed_class"] == r["theory_class"])
             agree[f"{method} {'MP' if tau == 0.5 else 'iE'}"] = (same, len(sel))
+    # where the observed class differs from the theory: how far below the threshold, how large |e| is there
+    off = []
+    for r in sweep.records:
+        if r["observed_class"] == r["theory_class"]:
+            continue
+        tau, dt, alpha = float(r["tau"]), float(r["dt"]), float(r["alpha"])
+        if r["method"] == "indirect":
+            th, e = alpha_threshold(tau, dt), indirect_eigenvalues(tau, dt, alpha)
+        else:
+            th, e = direct_alpha_threshold(tau, dt), direct_eigenvalues(tau, dt, alpha)
+        off.append(
+            {
+                "method": r["method"],
+                "tau": tau,
+                "alpha": alpha,
+                "dt": dt,
+                "observed": r["observed_class"],
+                "theory": r["theory_class"],
+                "threshold": th,
+                "ratio_to_threshold": alpha / th if th else None,
+                "largest_negative_eigenvalue_modulus": max((abs(v) for v in e if v < 0), default=None),
+                "oscillation_index": r["oscillation_index"],
+            }
+        )
+    meta = {"spec": sweep.spec.to_json(), "notes": list(sweep.notes), "theory": curves, "mismatches": off}
+    write_json(folder / "fig3_phase.json", meta)
     return {
         "files": [*files, "fig3_phase.csv", "fig3_phase.json"],
         "agree": agree,
         "seconds": sweep.seconds,
         "points": len(sweep.records),
+        "mismatches": off,
     }
 
 
@@ -335,6 +361,30 @@ def _g(v: float | None, digits: int = 4) -> str:
     return "none" if v is None else f"{v:.{digits}g}"
 
 
+def _mismatch_lines(off: list[dict[str, Any]]) -> list[str]:
+    """One paragraph on the points whose observed class is not the theory's."""
+    if not off:
+        return ["Every point's observed class is the theory's."]
+    observed = sorted({m["observed"] for m in off})
+    theory = sorted({m["theory"] for m in off})
+    ratios = [m["ratio_to_threshold"] for m in off if m["ratio_to_threshold"]]
+    mods = [m["largest_negative_eigenvalue_modulus"] for m in off if m["largest_negative_eigenvalue_modulus"]]
+    idx = [m["oscillation_index"] for m in off if m["oscillation_index"] == m["oscillation_index"]]
+    text = (
+        f"The {len(off)} points where they differ are observed {' / '.join(observed)} where the theory says "
+        f"{' / '.join(theory)}"
+    )
+    if ratios:
+        text += f", at α between {min(ratios):.3g} and {max(ratios):.3g} times the threshold α_th(Δt)"
+    if mods:
+        text += (
+            f"; there the negative eigenvalue has modulus {min(mods):.3g} or more, so the alternating mode shrinks by"
+            f" that factor per step away from the boundary and its zig-zag (index at most {max(idx, default=0.0):.2g})"
+            " stays under the decision threshold 1e-6"
+        )
+    return [text + ". The list is in `fig3_phase.json` (key `mismatches`)."]
+
+
 def _report(f1, f2, f3, f4, on, od, ie, stages, total) -> str:
     dt = PAPER_DT
     th_mp, th_ie = alpha_threshold(0.5, dt), alpha_threshold(0.0, dt)
@@ -402,6 +452,8 @@ def _report(f1, f2, f3, f4, on, od, ie, stages, total) -> str:
         "Fig. 3, agreement of the observed class with the theory (smooth / oscillatory / unstable), per panel: "
         + "; ".join(f"{k}: {s}/{n}" for k, (s, n) in f3["agree"].items())
         + ".",
+        "",
+        *_mismatch_lines(f3["mismatches"]),
         "",
         "## Findings beyond the paper",
         "",
