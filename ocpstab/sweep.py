@@ -586,7 +586,7 @@ def write_outputs(sweep: Sweep, problem: Problem) -> None:
     write_json(folder / "phase.json", payload)
     from .plots import plot_phase
 
-    fig = plot_phase(sweep.records, curves, title=f"{sweep.spec.model}: phase diagram (α, Δt)")
+    fig = plot_phase(sweep.records, curves, title=f"{problem.name}: phase diagram (α, Δt)")
     save_figure(fig, folder / "phase.png", dpi=130)
     import matplotlib.pyplot as plt
 
