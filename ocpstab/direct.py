@@ -249,6 +249,15 @@ class DirectTranscription:
         u = np.asarray(u, dtype=float).reshape(N, nu)
         return np.concatenate([x[0], np.hstack([u, x[1:]]).ravel()])
 
+    def objective(self, w: np.ndarray, P: np.ndarray) -> float:
+        """The NLP's objective (the discrete cost) at `w`, evaluated afresh."""
+        fun = self._warm.get("objective")
+        if fun is None:
+            nlp = self._graph.nlp
+            fun = ca.Function("objective", [nlp["x"], nlp["p"]], [nlp["f"]])
+            self._warm["objective"] = fun
+        return float(fun(w, P))
+
     def warm_solver(self) -> ca.Function:
         """The same NLP with Ipopt's warm-start options added (built once, on first use)."""
         hit = self._warm.get("solver")
@@ -305,7 +314,13 @@ def _graph(problem: Problem, N: int) -> _Graph:
 
 
 def _nlpsol(nlp: dict, ipopt: Mapping[str, Any]) -> ca.Function:
-    opts = {"ipopt": dict(ipopt), "print_time": False, "expand": EXPAND, "error_on_fail": False}
+    opts = {
+        "ipopt": dict(ipopt),
+        "print_time": False,
+        "expand": EXPAND,
+        "error_on_fail": False,
+        "show_eval_warnings": False,  # NaN/Inf is reported by the result's status
+    }
     if STRUCTURED and not EXPAND:
         grad_f, jac_g, hess_lag = nlp["_derivatives"]
         opts.update({"grad_f": grad_f, "jac_g": jac_g})
@@ -557,7 +572,7 @@ def solve_direct(
         raise InputError(f"`warm_start` must be True or False, got {warm_start!r}")
     values = problem.values(params)
     N = problem.steps(values, dt)
-    dt = float(dt)
+    dt = values["T"] / N  # accepted to 1e-9 relative; snapped so that t_N = T exactly
     merged = validate_ipopt_options(ipopt_options)
     cached = (id(problem), N, json.dumps(merged, sort_keys=True, default=str)) in _CACHE
     tr = transcribe_direct(problem, N, ipopt_options=ipopt_options)
@@ -580,7 +595,10 @@ def solve_direct(
         raise InputError(f"`ipopt_options`: Ipopt reported Invalid_Option for {tr.ipopt_options!r}")
     w = np.asarray(out["x"]).ravel()
     lam_g = np.asarray(out["lam_g"]).ravel()
-    return _result(tr, w, lam_g, float(out["f"]), P, scheme, values, dt, build_s, solve_s, st, use_warm, tol)
+    cost = float(out["f"])
+    if not st.get("success", False):  # Ipopt's f can be stale after a failure: evaluate it at the returned point
+        cost = tr.objective(w, P)
+    return _result(tr, w, lam_g, cost, P, scheme, values, dt, build_s, solve_s, st, use_warm, tol)
 
 
 def _result(

@@ -239,6 +239,7 @@ def transcribe_indirect(
         hit = _CACHE.get(key)
     if hit is not None and hit.problem is problem:
         return hit
+    problem.require_regular_control("the indirect method")
     start = time.perf_counter()
     G, jac = _residual_and_jacobian(problem, N)
     options = dict(solver_options or {})
@@ -311,7 +312,7 @@ class _Attempt:
     w: np.ndarray
     solver_ok: bool
     solver_message: str
-    iterations: int
+    iterations: int | None
     residual: float
     seconds: float
 
@@ -322,8 +323,10 @@ def _attempt(tr: IndirectTranscription, w0: np.ndarray, P: np.ndarray) -> _Attem
         w = np.asarray(tr.rootfinder(w0, P)).ravel()
         stats = tr.rootfinder.stats()
         ok = bool(stats.get("success", False))
-        msg = str(stats.get("return_status", "unknown"))
-        iters = int(stats.get("iter_count", stats.get("n_iter", 0)) or 0)
+        inner = stats.get("nlpsol") if isinstance(stats.get("nlpsol"), dict) else {}
+        msg = str(stats.get("return_status", inner.get("return_status", "unknown")))
+        count = stats.get("iter_count", inner.get("iter_count"))
+        iters = int(count) if count is not None else None  # kinsol reports no count
     except RuntimeError as exc:  # a plugin that raises despite error_on_fail=False
         w = np.full(tr.size, np.nan)
         ok, msg, iters = False, str(exc).strip().splitlines()[-1] if str(exc).strip() else "error", 0
@@ -420,7 +423,7 @@ def solve_indirect(
     scheme = as_scheme(scheme)
     values = problem.values(params)
     N = problem.steps(values, dt)
-    dt = float(dt)
+    dt = values["T"] / N  # accepted to 1e-9 relative; snapped so that t_N = T exactly
     if isinstance(tol, bool) or not isinstance(tol, numbers.Real) or not (0.0 < float(tol) < math.inf):
         raise InputError(f"`tol` must be a positive finite number, got {tol!r}")
     if solver_options is not None and not isinstance(solver_options, Mapping):
@@ -524,7 +527,7 @@ def _result(
         success=status is Status.SUCCESS,
         status=status,
         message=message,
-        iterations=sum(at.iterations for at in attempts),
+        iterations=None if any(at.iterations is None for at in attempts) else sum(at.iterations for at in attempts),
         residual=a.residual,
         build_s=build_s,
         solve_s=sum(at.seconds for at in attempts),

@@ -13,7 +13,13 @@ Index.  For one component y_0 … y_K with increments d_k = y_k − y_{k−1},
     a_k = 0                                   otherwise,
 
 which is twice the smallest change of the data that removes the zig-zag (no sequence
-with at most one turn in that window of four points is closer than a_k/2 in max-norm).
+with at most one turn in that window of four points is closer than a_k/2 in max-norm),
+provided the window is *mode-like*: |d_{k+1}| ≥ 0.1 √(|d_k| |d_{k+2}|).  Along the train
+of a spurious mode the increments change by the same factor from step to step (the
+middle one is their geometric mean: the ratio measured on the jellyfish and the pendulum
+is 0.2–1.3), while a smooth curve that sits flat for one step can dip by a tiny middle
+increment between two large ones (ratio ≈ 0.04 on the damped-oscillator example): that
+is no alternation and does not count.
 Values with a_k ≤ ``noise_rtol`` · max|y| are set to 0: round-off and solver-tolerance
 noise scale with the magnitude of the signal, not with its variation.  The index of
 the component is max_k a_k / (max y − min y), and the index of a trajectory the maximum
@@ -49,6 +55,9 @@ __all__ = [
     "zigzag_amplitude",
 ]
 
+#: A zig-zag counts only if its middle increment is at least this fraction of the geometric mean
+#: of its two neighbours (see the module docstring).
+MODE_RATIO = 0.1
 #: Default noise floor, relative to max|y| of a component.
 NOISE_RTOL = 1e-8
 #: Default decision threshold on the index (zig-zag amplitude over the component's range).
@@ -76,7 +85,10 @@ def zigzag_amplitude(y: np.ndarray, *, noise_rtol: float = NOISE_RTOL) -> np.nda
     s = np.sign(d)
     alt = (s[:-2] != 0) & (s[:-2] == -s[1:-1]) & (s[1:-1] == -s[2:])
     a = np.minimum(np.minimum(np.abs(d[:-2]), np.abs(d[1:-1])), np.abs(d[2:]))
-    a = np.where(alt, a, 0.0)
+    # a period-2 mode's increments decay geometrically along its train (|d₂|² ≈ |d₁||d₃|); a shallow
+    # dip of a smooth curve that is flat for a step has a middle increment far below both neighbours
+    modelike = np.abs(d[1:-1]) >= MODE_RATIO * np.sqrt(np.abs(d[:-2]) * np.abs(d[2:]))
+    a = np.where(alt & modelike, a, 0.0)
     a[a <= noise_rtol * np.max(np.abs(y))] = 0.0
     return a
 
@@ -130,9 +142,7 @@ def _components(trajectory: Result | Mapping[str, Any]) -> list[tuple[str, np.nd
         series = [("x", trajectory.x, trajectory.t), ("lam", trajectory.lam, trajectory.t_lam)]
         series.append(("u", trajectory.u, trajectory.t_u))
     elif isinstance(trajectory, Mapping):
-        unknown = set(trajectory) - {"x", "lam", "u", "t", "t_lam", "t_u"}
-        if unknown:
-            raise InputError(f"`trajectory` mapping has unknown keys {sorted(unknown)}; use x, lam, u, t, t_lam, t_u")
+        # other keys (the rest of an `ocpstab solve --json` payload) are ignored
         times = {"x": "t", "lam": "t_lam", "u": "t_u"}
         series = [(k, trajectory[k], trajectory.get(times[k])) for k in ("x", "lam", "u") if k in trajectory]
         if not series:
@@ -158,7 +168,8 @@ def oscillation_index(
     ----------
     trajectory : Result or mapping
         A result, or a mapping with any of ``x``, ``lam``, ``u`` (arrays (K, n) or (K,))
-        and optionally their times ``t``, ``t_lam``, ``t_u``.
+        and optionally their times ``t``, ``t_lam``, ``t_u``; other keys are ignored, so
+        the JSON written by ``ocpstab solve --json`` can be passed as it is.
     threshold : float
         Decision threshold on the index (relative zig-zag amplitude).
     noise_rtol : float
@@ -317,6 +328,7 @@ def observed_onset(
     threshold: float = THRESHOLD,
     noise_rtol: float = NOISE_RTOL,
     theory: bool = True,
+    confirm: int = 2,
 ) -> ObservedOnset:
     """Find the α below which computed solutions oscillate, by bisection in log α.
 
@@ -347,6 +359,10 @@ def observed_onset(
         Passed to :func:`oscillation_index`.
     theory : bool
         Also compute the theoretical onset (linear-quadratic models only).
+    confirm : int
+        An oscillatory scan point is taken as the onset only if the next `confirm` scan
+        points below it oscillate too (a real onset persists as α falls); isolated
+        oscillatory points are skipped and named in the note.
 
     Returns
     -------
@@ -358,8 +374,10 @@ def observed_onset(
     lo, hi = check_alpha_range(alpha_range)
     if not scan_factor > 1:
         raise InputError(f"`scan_factor` must be > 1, got {scan_factor!r}")
-    if not 0 < rtol < 1:
-        raise InputError(f"`rtol` must be in (0, 1), got {rtol!r}")
+    if not 1e-12 <= rtol < 1:
+        raise InputError(f"`rtol` must be in [1e-12, 1) (a bisection cannot resolve less), got {rtol!r}")
+    if isinstance(confirm, bool) or not isinstance(confirm, int) or confirm < 0:
+        raise InputError(f"`confirm` must be an integer ≥ 0, got {confirm!r}")
     values = problem.values(params)
     problem.steps(values, dt)
     if solve is None:
@@ -394,6 +412,7 @@ def observed_onset(
     if top:
         return report(None, None, f"oscillatory already at the top of the range, alpha = {hi:g}")
     upper, lower = (hi if top is False else None), None
+    isolated: list[float] = []
     a = hi
     while a > lo:
         a = max(lo, a / scan_factor)
@@ -401,8 +420,13 @@ def observed_onset(
         if state is None:
             continue
         if state:
-            lower = a
-            break
+            # an onset persists: the next `confirm` scan points below must oscillate too
+            below = [max(lo, a / scan_factor**k) for k in range(1, confirm + 1)]
+            checks = [oscillates(b) for b in below if b < a]
+            if all(c is not False for c in checks):
+                lower = a
+                break
+            isolated.append(a)
         upper = a
     if lower is None:
         return report(None, None, f"no oscillation found in [{lo:g}, {hi:g}]")
@@ -416,6 +440,10 @@ def observed_onset(
         else:
             lower = mid
     note = "bisection in log alpha"
+    if isolated:
+        note += (
+            f"; skipped isolated oscillatory alpha(s) {', '.join(f'{v:.4g}' for v in isolated)} (not persistent below)"
+        )
     if failed:
         note += f"; {len(failed)} solve(s) non-finite, counted as oscillatory in the bisection"
     return report(math.sqrt(lower * upper), (lower, upper), note)

@@ -170,6 +170,7 @@ class Problem:
     functions: Mapping[str, ca.Function] = field(default_factory=dict, repr=False)
     linear_quadratic: bool = False
     source: str = ""
+    control_regular: bool = True
 
     # ------------------------------------------------------------------ building
     @classmethod
@@ -316,6 +317,8 @@ class Problem:
         )
         lam = ca.SX.sym("lam", nx)
         H = L + ca.dot(lam, f)
+        # the control-algebraic equation ∇ᵤH = 0 determines u only if ∂²H/∂u² can be invertible
+        control_regular = bool(ca.sprank(ca.jacobian(ca.gradient(H, u), u).sparsity()) == u.numel())
         functions = {
             "f": ca.Function("f", [x, u, p], [f], ["x", "u", "p"], ["f"]),
             "L": ca.Function("L", [x, u, p], [L], ["x", "u", "p"], ["L"]),
@@ -346,6 +349,7 @@ class Problem:
             exact=exact,
             functions=functions,
             linear_quadratic=linear_quadratic,
+            control_regular=control_regular,
         )
 
     # ------------------------------------------------------------------ properties
@@ -358,6 +362,15 @@ class Problem:
     def nu(self) -> int:
         """Number of controls."""
         return self.u.numel()
+
+    def require_regular_control(self, what: str) -> None:
+        """Raise ModelError when ∂²H/∂u² is structurally singular (the indirect equations cannot determine u)."""
+        if not self.control_regular:
+            raise ModelError(
+                f"{what} needs ∂²H/∂u² to be invertible, but for model '{self.name}' it is structurally singular "
+                "(a control that enters the Hamiltonian linearly: a singular or bang-bang problem); add a term "
+                "strictly convex in u to `running_cost`, e.g. alpha/2 * u**2"
+            )
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -421,7 +434,8 @@ class Problem:
         N = round(ratio)
         if N < 1 or abs(ratio - N) > 1e-9 * max(1.0, ratio):
             raise InputError(
-                f"`dt` = {dt:g} must divide the horizon T = {T:g} into an integer number of steps (T/dt = {ratio:.12g})"
+                f"`dt` = {dt:.12g} must divide the horizon T = {T:.12g} into an integer number of steps "
+                f"(T/dt = {ratio:.12g})"
             )
         return N
 

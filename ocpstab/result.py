@@ -75,8 +75,9 @@ class Result:
         Machine-readable outcome.
     message : str
         The solver's own message and our explanation.
-    iterations : int
-        Solver iterations (summed over a continuation).
+    iterations : int or None
+        Solver iterations (summed over a continuation); None when the solver does not
+        report them (KINSOL).
     residual : float
         Max-norm of the discrete optimality equations at the returned point.
     build_s, solve_s : float
@@ -105,7 +106,7 @@ class Result:
     success: bool
     status: Status
     message: str
-    iterations: int
+    iterations: int | None
     residual: float
     build_s: float
     solve_s: float

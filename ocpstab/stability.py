@@ -279,6 +279,7 @@ def transfer_matrix(
     -----
     For the jellyfish this is the paper's A (Eq. 14, τ = ½) and B (Eq. 21, τ = 0).
     """
+    problem.require_regular_control("the transfer matrix")
     if not problem.is_linear_quadratic:
         raise InputError(
             f"model '{problem.name}' is not linear-quadratic: its transfer matrix depends on the solution; "
@@ -311,6 +312,7 @@ def linearised_transfer_matrices(problem: Problem, result: Result) -> tuple[np.n
         m_n = z_n − M_n z_{n−1}, so that z_n ≈ M_n z_{n−1} + m_n near the solution.
     singular : ndarray of bool, shape (N,)
     """
+    problem.require_regular_control("the transfer matrix")
     M, m, sing, _, _ = _linearise(problem, result)
     return M, m, sing
 
@@ -608,6 +610,7 @@ def analyse(
     On the jellyfish the eigenvalues are the paper's Eq. 15 (MP) and Eq. 22 (iE); see
     :func:`ocpstab.models.jellyfish.indirect_eigenvalues` for every τ.
     """
+    problem.require_regular_control("the stability analysis")
     scheme = as_scheme(scheme)
     values = problem.values(params)
     if not problem.is_linear_quadratic:
@@ -756,6 +759,7 @@ def analyse_result(
     continuous matrix K is evaluated at the step's τ-point.  This is the frozen
     coefficient analysis: each step is judged as if its linearisation held everywhere.
     """
+    problem.require_regular_control("the stability analysis")
     M, _, _, K, d = _linearise(problem, result)
     c = _eigvals(K)
     N = M.shape[0]
@@ -974,6 +978,7 @@ def theoretical_onset(
     :func:`ocpstab.models.jellyfish.alpha_threshold` (indirect) and
     :func:`ocpstab.models.jellyfish.direct_alpha_threshold` (direct pairing).
     """
+    problem.require_regular_control("the stability analysis")
     scheme = as_scheme(scheme)
     lo, hi = check_alpha_range(alpha_range)
     if not scan_factor > 1:

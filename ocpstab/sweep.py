@@ -32,13 +32,16 @@ import numpy as np
 from ._io import ensure_writable_dir, save_figure, write_json, write_text
 from .errors import InputError
 from .models import load_model
-from .problem import Problem
+from .problem import MAX_STEPS, Problem
 from .result import Result, Status
 from .scheme import Scheme
 
 __all__ = ["FIELDS", "Grid", "Sweep", "SweepSpec", "parse_range", "run_sweep"]
 
 METHODS = ("indirect", "direct")
+#: Largest number of values on one axis of a grid, and of points in one sweep.
+MAX_AXIS = 10_000
+MAX_POINTS = 1_000_000
 
 #: Columns of phase.csv, in order.
 FIELDS = (
@@ -83,6 +86,8 @@ def parse_range(text: str, argument: str) -> tuple[float, float, int]:
         raise InputError(f"`{argument}`: LO must be < HI, got {text!r}")
     if n < 2:
         raise InputError(f"`{argument}`: N must be ≥ 2, got {text!r}")
+    if n > MAX_AXIS:
+        raise InputError(f"`{argument}`: N must be ≤ {MAX_AXIS}, got {text!r}")
     return lo, hi, n
 
 
@@ -373,10 +378,14 @@ def _columns(spec: SweepSpec, problem: Problem) -> tuple[list[_Column], list[str
     seen: dict[int, float] = {}
     for dt in spec.grid.dts:
         N = max(1, round(T / dt))
+        if N > MAX_STEPS:
+            raise InputError(
+                f"`dt` = {dt:.10g} gives T/dt = {T / dt:.6g} steps for T = {T:g}; at most {MAX_STEPS:.0e} are supported"
+            )
         if abs(T / N - dt) > 1e-9 * dt:
-            notes.append(f"dt = {dt:.6g} does not divide T = {T:g}: used N = {N}, dt = {T / N:.6g}")
+            notes.append(f"dt = {dt:.10g} does not divide T = {T:g}: used N = {N}, dt = {T / N:.10g}")
         if N in seen:
-            notes.append(f"dt = {dt:.6g} rounds to the same N = {N} as dt = {seen[N]:.6g}: solved once")
+            notes.append(f"dt = {dt:.10g} rounds to the same N = {N} as dt = {seen[N]:.10g}: solved once")
             continue
         seen[N] = dt
     overrides = tuple(sorted(spec.overrides.items()))
@@ -452,8 +461,17 @@ def run_sweep(
     taus = tuple(Scheme(t).tau for t in taus)
     if not taus:
         raise InputError("`taus` must list at least one τ")
+    repeated = [m for i, m in enumerate(methods) if m in methods[:i]] + [
+        f"tau={t:g}" for i, t in enumerate(taus) if t in taus[:i]
+    ]
+    methods, taus = tuple(dict.fromkeys(methods)), tuple(dict.fromkeys(taus))
     alpha = parse_range(":".join(map(str, alpha)), "alpha")
     dt = parse_range(":".join(map(str, dt)), "dt")
+    points = len(methods) * len(taus) * alpha[2] * dt[2]
+    if points > MAX_POINTS:
+        raise InputError(
+            f"the sweep has {points} points; at most {MAX_POINTS:,} are supported (reduce N in --alpha/--dt)"
+        )
     if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
         raise InputError(f"`jobs` must be an integer ≥ 1, got {jobs!r}")
     values = problem.values(dict(overrides or {}))
@@ -461,6 +479,8 @@ def run_sweep(
         spec_text, tuple(methods), taus, Grid.logspace(alpha, dt), {k: values[k] for k in sorted(overrides or {})}
     )
     columns, notes = _columns(spec, problem)
+    if repeated:
+        notes.insert(0, f"repeated {', '.join(repeated)} in the arguments: each solved once")
 
     # Connect (or start the pool) before anything is written: an unreachable scheduler
     # must leave no resume file behind.

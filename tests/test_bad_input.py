@@ -242,8 +242,8 @@ def test_failed_solver_is_a_status(make, dt, scheme, kwargs):
     assert r.message and r.status.explanation in r.message
 
 
-def test_singular_system_is_a_status():
-    """L linear in u: the implicit Euler system is singular; the solve reports it, it does not raise."""
+def test_singular_control_hessian_is_refused_by_the_indirect_method_and_a_status_for_the_direct():
+    """L linear in u: ∂²H/∂u² ≡ 0, so ∇ᵤH = 0 cannot determine u; the NLP is unbounded below."""
     x, u, alpha = ca.SX.sym("x"), ca.SX.sym("u"), ca.SX.sym("alpha")
     problem = Problem.define(
         name="singular",
@@ -255,9 +255,16 @@ def test_singular_system_is_a_status():
         initial_state=1.0,
         horizon=1.0,
     )
-    r = solve_indirect(problem, 0.1, IE, continuation=None)
-    assert r.success is False and r.status is not Status.SUCCESS
-    assert json.dumps(ocpstab.result.jsonable(r.to_dict()), allow_nan=False)  # still writable as strict JSON
+    with pytest.raises(ModelError, match="running_cost"):
+        solve_indirect(problem, 0.1, IE, continuation=None)
+    from ocpstab.direct import solve_direct
+
+    # the discrete problem is well posed: cost Σ Δt x_n² + α (x_N − x_0) (implicit Euler), minimised by
+    # x_n = 0 for 0 < n < N and x_N = −α / (2 Δt), which the direct method finds
+    r = solve_direct(problem, 0.1, IE)
+    assert r.success, r.message
+    assert np.allclose(r.x[1:-1, 0], 0.0, atol=1e-8) and r.x[-1, 0] == pytest.approx(-1e-2 / 0.2, abs=1e-8)
+    assert json.dumps(ocpstab.result.jsonable(r.to_dict()), allow_nan=False)  # writable as strict JSON
 
 
 # ---------------------------------------------------------------------- model files
@@ -502,20 +509,12 @@ def test_subprocess_one_line_exit_2(tmp_path, argv):
 
 
 def test_subprocess_failed_solve_still_writes_strict_json(tmp_path):
-    """A model whose solve fails: exit 1, no traceback, JSON written with success false."""
-    (tmp_path / "singular.py").write_text(
-        "import casadi as ca\nfrom ocpstab import Problem\n\ndef make():\n"
-        "    x, u, a = ca.SX.sym('x'), ca.SX.sym('u'), ca.SX.sym('alpha')\n"
-        "    return Problem.define(name='singular', states=x, controls=u, parameters=[(a, 1e-2)],\n"
-        "                          dynamics=u, running_cost=x**2 + a*u, initial_state=1.0, horizon=1.0)\n"
-    )
-    proc = _run(
-        "solve", "singular.py:make", "--tau", "0", "--alpha", "1e-2", "--dt", "0.1", "--json", "r.json", cwd=tmp_path
-    )
+    """A solve that fails (indirect iE with γΔt ≈ 3.2 > 2: dichotomy lost): exit 1, no traceback, JSON written."""
+    proc = _run("solve", "jellyfish", "--tau", "0", "--alpha", "1e-3", "--dt", "0.1", "--json", "r.json", cwd=tmp_path)
     assert proc.returncode == 1, proc.stderr
     assert "Traceback" not in proc.stderr
     payload = json.loads((tmp_path / "r.json").read_text())
-    assert payload["success"] is False and payload["status"] != "success"
+    assert payload["success"] is False and payload["status"] == "dichotomy_lost"
 
 
 # ---------------------------------------------------------------------- commands of issues 3 and 4

@@ -177,6 +177,19 @@ def adjacent_extrema(y):
     return int(np.sum(rev[:-1] & rev[1:]))
 
 
+def modelike_zigzags(y):
+    """Windows of three alternating increments whose middle one is ≥ 0.1 × the neighbours' geometric mean, by hand."""
+    d = np.diff(y)
+    count = 0
+    for k in range(len(d) - 2):
+        d1, d2, d3 = d[k], d[k + 1], d[k + 2]
+        alternating = d1 * d2 < 0 and d2 * d3 < 0
+        big = min(abs(d1), abs(d2), abs(d3)) > 1e-6 * np.ptp(y)
+        if alternating and big and abs(d2) >= 0.1 * np.sqrt(abs(d1 * d3)):
+            count += 1
+    return count
+
+
 def test_oscillation_of_x1_and_u_grows_as_alpha_falls(pend):
     """Issue 5: the oscillation index of x₁ and of u grows as α falls 1e-2 → 1e-3 → 1e-4."""
     rs = [solve_indirect(pend, 0.2, MP, {"alpha": a}) for a in ALPHAS]
@@ -342,7 +355,7 @@ def test_pendulum_onsets_bracket_the_papers_pattern(pend):
     lo, hi = out["observed"].bracket
     above = solve_indirect(pend, 0.2, MP, {"alpha": hi})
     below = solve_indirect(pend, 0.2, MP, {"alpha": lo})
-    zig = [max(adjacent_extrema(r.x[:, 0]), adjacent_extrema(r.u[:, 0])) for r in (above, below)]
+    zig = [max(modelike_zigzags(r.x[:, 0]), modelike_zigzags(r.u[:, 0])) for r in (above, below)]
     assert zig[0] == 0 and zig[1] > 0
 
 

@@ -154,7 +154,7 @@ def _as_problem(obj: object, name: str, where: str) -> Problem:
         made = obj()
     except ModelError as exc:
         raise ModelError(f"{name}() in {where}: {exc}") from None
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:
         raise ModelError(f"{name}() in {where} raised {type(exc).__name__}: {exc}") from None
     if isinstance(made, Problem):
         return made
