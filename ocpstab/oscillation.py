@@ -295,23 +295,20 @@ def resolve_solve(problem: Problem, method: str, scheme: Scheme, values: Mapping
         return r if (r is not None and r.success and not problem.is_linear_quadratic) else None
 
     if method == "indirect":
+        run, label = solve_indirect, "solve_indirect"
+    elif method == "direct":
+        from .direct import solve_direct as run
 
-        def solve(dt: float, alpha: float) -> Result:
-            r = solve_indirect(problem, dt, scheme, {**values, "alpha": alpha}, guess=warm(dt))
-            last[dt] = r
-            return r
+        label = "solve_direct"
+    else:
+        raise InputError(f"`method` must be 'indirect' or 'direct', got {method!r}")
 
-        return solve, f"solve_indirect {scheme.name}"
-    if method == "direct":
-        from .direct import solve_direct
+    def solve(dt: float, alpha: float) -> Result:
+        r = run(problem, dt, scheme, {**values, "alpha": alpha}, guess=warm(dt))
+        last[dt] = r
+        return r
 
-        def direct(dt: float, alpha: float) -> Result:
-            r = solve_direct(problem, dt, scheme, {**values, "alpha": alpha}, guess=warm(dt))
-            last[dt] = r
-            return r
-
-        return direct, f"solve_direct {scheme.name}"
-    raise InputError(f"`method` must be 'indirect' or 'direct', got {method!r}")
+    return solve, f"{label} {scheme.name}"
 
 
 def observed_onset(
