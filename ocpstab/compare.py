@@ -22,7 +22,24 @@ from .problem import Problem
 from .result import Result
 from .scheme import Scheme, as_scheme
 
-__all__ = ["Comparison", "compare", "differences", "oscillation", "solve_indirect_from_direct"]
+__all__ = ["SOLVERS", "Comparison", "compare", "differences", "oscillation", "solve_indirect_from_direct", "solver_for"]
+
+#: The solve function of each method: ``f(problem, dt, scheme, params, *, guess=None, ...) -> Result``.
+SOLVERS = {"indirect": solve_indirect, "direct": solve_direct}
+
+
+def solver_for(method: str):
+    """The solve function of a method name (see :data:`SOLVERS`).
+
+    Raises
+    ------
+    InputError
+        For a name that is not ``indirect`` or ``direct``.
+    """
+    try:
+        return SOLVERS[method]
+    except (KeyError, TypeError):
+        raise InputError(f"`method` must be 'indirect' or 'direct', got {method!r}") from None
 
 
 def oscillation(result: Result) -> float:

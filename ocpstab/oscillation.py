@@ -286,29 +286,21 @@ def resolve_solve(problem: Problem, method: str, scheme: Scheme, values: Mapping
     :func:`ocpstab.direct.solve_direct` with the same scheme.
     A nonlinear problem is warm-started from the previous point of the same Δt.
     """
-    from .indirect import solve_indirect
+    from .compare import solver_for
 
+    run = solver_for(method)
     last: dict[float, Result] = {}
 
     def warm(dt: float) -> Result | None:
         r = last.get(dt)
         return r if (r is not None and r.success and not problem.is_linear_quadratic) else None
 
-    if method == "indirect":
-        run, label = solve_indirect, "solve_indirect"
-    elif method == "direct":
-        from .direct import solve_direct as run
-
-        label = "solve_direct"
-    else:
-        raise InputError(f"`method` must be 'indirect' or 'direct', got {method!r}")
-
     def solve(dt: float, alpha: float) -> Result:
         r = run(problem, dt, scheme, {**values, "alpha": alpha}, guess=warm(dt))
         last[dt] = r
         return r
 
-    return solve, f"{label} {scheme.name}"
+    return solve, f"{run.__name__} {scheme.name}"
 
 
 def observed_onset(

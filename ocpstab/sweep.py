@@ -142,13 +142,9 @@ class Sweep:
 
 # ---------------------------------------------------------------------- point evaluation
 def _solve(method: str, problem: Problem, dt: float, scheme: Scheme, values: Mapping[str, float], guess):
-    if method == "indirect":
-        from .indirect import solve_indirect
+    from .compare import solver_for
 
-        return solve_indirect(problem, dt, scheme, values, guess=guess)
-    from .direct import solve_direct
-
-    return solve_direct(problem, dt, scheme, values, guess=guess)
+    return solver_for(method)(problem, dt, scheme, values, guess=guess)
 
 
 def classify(method: str, problem: Problem, result: Result) -> dict[str, Any]:

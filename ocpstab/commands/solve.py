@@ -35,16 +35,13 @@ def solve_point(method: str, problem: Problem, dt: float, scheme, values, solver
     InputError
         If `solver` is given with the direct method (it always uses Ipopt).
     """
-    from ..direct import solve_direct
-    from ..indirect import solve_indirect
+    from ..compare import solver_for
 
     if method == "indirect":
-        return solve_indirect(problem, dt, scheme, values, solver=solver or "newton")
-    if method == "direct":
-        if solver is not None:
-            raise InputError(f"`--solver` applies to --method indirect only (direct always uses Ipopt), got {solver!r}")
-        return solve_direct(problem, dt, scheme, values)
-    raise AssertionError(method)  # argparse restricts the choices
+        return solver_for(method)(problem, dt, scheme, values, solver=solver or "newton")
+    if solver is not None:
+        raise InputError(f"`--solver` applies to --method indirect only (direct always uses Ipopt), got {solver!r}")
+    return solver_for(method)(problem, dt, scheme, values)
 
 
 def result_payload(result: Result, problem: Problem) -> dict[str, Any]:
