@@ -352,12 +352,23 @@ def solve_direct(
 
 
 def transcribe_indirect(
-    problem: Problem, N: int, *, solver: str = "newton", solver_options: Mapping[str, Any] | None = None
+    problem: Problem,
+    N: int,
+    *,
+    solver: str = "newton",
+    solver_options: Mapping[str, Any] | None = None,
+    scheme: Scheme | RKScheme | float | str | None = None,
 ) -> Any:
-    """The indirect transcription at N steps (from the one cache)."""
-    return transcribe(problem, N, Indirect(solver=solver, solver_options=solver_options))
+    """The indirect transcription at N steps (from the one cache); `scheme` as in `transcribe`."""
+    return transcribe(problem, N, Indirect(solver=solver, solver_options=solver_options), scheme)
 
 
-def transcribe_direct(problem: Problem, N: int, *, ipopt_options: Mapping[str, Any] | None = None) -> Any:
-    """The direct transcription at N steps (from the one cache)."""
-    return transcribe(problem, N, Direct(ipopt_options=ipopt_options))
+def transcribe_direct(
+    problem: Problem,
+    N: int,
+    *,
+    ipopt_options: Mapping[str, Any] | None = None,
+    scheme: Scheme | RKScheme | float | str | None = None,
+) -> Any:
+    """The direct transcription at N steps (from the one cache); `scheme` as in `transcribe`."""
+    return transcribe(problem, N, Direct(ipopt_options=ipopt_options), scheme)

@@ -298,3 +298,36 @@ def test_a_method_for_tau_schemes_refuses_stages(jelly):
 
     with pytest.raises(InputError, match="τ-schemes only"):
         ocpstab.solve(jelly, 0.1, "gauss2", method=TauOnly())
+
+
+# ---------------------------------------------------------------------- the transcriptions themselves
+@pytest.mark.parametrize("name", ["gauss2", "radau3", "lobatto3"])
+def test_transcribe_with_a_scheme_is_the_build_the_solve_uses(jelly, name):
+    s, N, values = PRESETS[name].stages, 40, {**jelly.defaults, "alpha": 1e-2}
+    dt = values["T"] / N
+    ind = ocpstab.transcribe_indirect(jelly, N, scheme=name)
+    assert ind.layout.n_local == s * (2 * jelly.nx + jelly.nu)
+    assert ocpstab.transcribe(jelly, N, "indirect", name) is ind
+    r = ocpstab.solve(jelly, dt, name, values)
+    assert r.success and r.stats["build_cached"]
+    # the solve's nodes and stages, packed into the transcription's unknowns, satisfy its residual
+    local = np.hstack([r.stages["x"].reshape(N, -1), r.stages["lam"].reshape(N, -1), r.u.reshape(N, -1)])
+    w = ind.pack(r.x, r.lam, local)
+    P = ind.parameters(dt, name, values)
+    assert np.abs(np.asarray(ind.residual(w, P))).max() <= 1e-10
+    x, lam, u = ind.unpack(w)
+    assert np.array_equal(x, r.x) and np.array_equal(lam, r.lam) and np.array_equal(u, r.u)
+
+    dire = ocpstab.transcribe_direct(jelly, N, scheme=name)
+    assert dire.layout.n_local == s * (jelly.nx + jelly.nu)
+    assert ocpstab.transcribe(jelly, N, "direct", name) is dire
+    d = ocpstab.solve(jelly, dt, name, values, method="direct")
+    assert d.success and d.stats["build_cached"]
+    # the same discrete optimum: direct RK(A) is the indirect pair (A, adjoint of A); for Gauss the same tableau
+    if name == "gauss2":
+        assert np.abs(d.x - r.x).max() <= 1e-10
+
+
+def test_transcribe_refuses_an_unknown_scheme(jelly):
+    with pytest.raises(InputError, match="gauss2"):
+        ocpstab.transcribe_indirect(jelly, 10, scheme="gauss9")
