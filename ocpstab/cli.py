@@ -52,6 +52,7 @@ class HelpFormatter(argparse.HelpFormatter):
             not action.option_strings
             or action.help is argparse.SUPPRESS
             or "default" in text
+            or "(required)" in text
             or isinstance(action, (argparse._HelpAction, argparse._VersionAction))
         ):
             return text

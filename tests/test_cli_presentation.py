@@ -64,6 +64,7 @@ def test_every_option_states_its_default(capsys, name):
             continue
         shown = formatter._expand_help(action)
         assert "(default: " in shown or "(required)" in shown, f"{name} {action.option_strings}: {shown!r}"
+        assert shown.count("(required)") <= 1 and shown.count("(default") <= 1, f"{name}: said twice in {shown!r}"
         assert " ".join(shown.split()[-3:]) in " ".join(text.split()), f"{name}: the help does not show {shown!r}"
         checked += 1
     assert checked >= (1 if name == "models" else 6)
