@@ -24,6 +24,7 @@ from .errors import InputError
 from .tableau import PRESETS, ButcherTableau, adjoint_tableau, partitioned_order
 
 __all__ = [
+    "CONTROLS",
     "EE",
     "IE",
     "MP",
@@ -168,6 +169,27 @@ _RK_ALIASES = {"trapezoidal": "lobatto2", "trapezoid": "lobatto2", "hermite-simp
 #: Two tableaux closer than this (entrywise) are one: the costate tableau of `RKScheme` is then None.
 SAME_TABLEAU_TOL = 1e-14
 
+#: Where a Runge–Kutta scheme's controls live (`RKScheme.controls`).
+CONTROLS = ("stages", "nodes")
+
+#: The suffix of a preset name that asks for node controls (``trapezoidal-nodes``, ``lobatto3-nodes``).
+NODES_SUFFIX = "-nodes"
+
+
+def _check_controls(value: object, tab: ButcherTableau) -> str:
+    """`controls` of an `RKScheme`: ``"stages"`` or ``"nodes"`` (the latter only with stages at both nodes)."""
+    if not isinstance(value, str) or value.strip().lower() not in CONTROLS:
+        raise InputError(f"`controls` must be one of {', '.join(CONTROLS)}, got {value!r}")
+    controls = value.strip().lower()
+    if controls == "nodes" and not (
+        tab.stages >= 2 and abs(tab.c[0]) <= SAME_TABLEAU_TOL and abs(tab.c[-1] - 1.0) <= SAME_TABLEAU_TOL
+    ):
+        raise InputError(
+            f"`controls` = 'nodes' needs a tableau whose first stage is at t_(n-1) and last at t_n (c_1 = 0, "
+            f"c_s = 1, as trapezoidal and hermite-simpson), got {tab.name} with c = {np.round(tab.c, 6).tolist()}"
+        )
+    return controls
+
 
 def _rk_name(name: str) -> str | None:
     key = name.strip().lower().replace("_", "-")
@@ -207,6 +229,13 @@ class RKScheme:
         of the direct transcription.  It must have as many stages as `tableau`.  A costate tableau
         within `SAME_TABLEAU_TOL` of `tableau` is `tableau` (stored as None: for Gauss the adjoint is
         the tableau itself).
+    controls : {"stages", "nodes"}
+        ``"stages"`` (default): one control per stage and step, U_{n,i}.  ``"nodes"``: the controls at the
+        first and last stage are one unknown per node, shared by the end of step n and the start of step
+        n + 1 (U_{n,s} = U_{n+1,1} = u_n), the interior stages keep theirs — trapezoidal and Hermite–Simpson
+        with controls at the nodes (and the midpoint), as Betts, GPOPS, ICLOCS and Moco transcribe them.
+        Only for tableaux with c_1 = 0 and c_s = 1, and only for the direct method (docs/theory-rk.md,
+        "Controls at the nodes").
 
     Notes
     -----
@@ -217,16 +246,19 @@ class RKScheme:
     Raises
     ------
     InputError
-        For a tableau that is not one, a costate tableau with another number of stages, or one whose
-        weights are not those of `tableau` (the step's costate update and the cost share the weights).
+        For a tableau that is not one, a costate tableau with another number of stages, one whose
+        weights are not those of `tableau` (the step's costate update and the cost share the weights), or
+        node controls with a tableau without stages at both nodes.
     """
 
     tableau: ButcherTableau
     costate: ButcherTableau | None = None
+    controls: str = "stages"
 
     def __post_init__(self) -> None:
         tab = _tableau(self.tableau, "tableau")
         object.__setattr__(self, "tableau", tab)
+        object.__setattr__(self, "controls", _check_controls(self.controls, tab))
         if self.costate is None:
             return
         if isinstance(self.costate, str) and self.costate.strip().lower() == "adjoint":
@@ -270,13 +302,23 @@ class RKScheme:
         return _pair_order(self.tableau, self.costate)
 
     @property
+    def node_controls(self) -> bool:
+        """True when the controls at the nodes are shared by the two steps (``controls="nodes"``)."""
+        return self.controls == "nodes"
+
+    @property
     def name(self) -> str:
-        """``gauss2``; ``radau2/adjoint`` with Hager's adjoint; ``lobatto3/lobatto-iiib3`` with another tableau."""
+        """``gauss2``; ``radau2/adjoint`` with Hager's adjoint; ``lobatto3/lobatto-iiib3`` with another tableau.
+
+        Node controls append ``-nodes`` to the state tableau's name (``lobatto2-nodes/adjoint``); every name
+        is accepted back by `as_scheme`.
+        """
+        state = self.tableau.name + (NODES_SUFFIX if self.node_controls else "")
         if self.costate is None:
-            return self.tableau.name
+            return state
         if self.costate.isclose(adjoint_tableau(self.tableau), SAME_TABLEAU_TOL):
-            return f"{self.tableau.name}/adjoint"
-        return f"{self.tableau.name}/{self.costate.name}"
+            return f"{state}/adjoint"
+        return f"{state}/{self.costate.name}"
 
     def coefficients(self) -> np.ndarray:
         """The scheme's entries of the parameter vector P = [Δt, vec A, b, vec Ā, p] (A row by row)."""
@@ -296,12 +338,16 @@ class RKScheme:
         return (t[:-1, None] + self.costate_tableau.c[None, :] * dt).ravel()
 
     def direct_pairing(self) -> RKScheme:
-        """The indirect scheme the direct transcription with this tableau is: RKScheme(A, adjoint(A))."""
-        return RKScheme(self.tableau, "adjoint")
+        """The indirect scheme the direct transcription with this tableau is: RKScheme(A, adjoint(A)).
+
+        With node controls, ``RKScheme(A, "adjoint", controls="nodes")``: the (A, Ā) stage equations with the
+        control of each node minimising H at the b-weighted mean of its two stage costates (docs/theory-rk.md).
+        """
+        return RKScheme(self.tableau, "adjoint", self.controls)
 
     def state_scheme(self) -> RKScheme:
-        """The unpartitioned scheme of the state tableau: `RKScheme(tableau)`."""
-        return RKScheme(self.tableau)
+        """The unpartitioned scheme of the state tableau: `RKScheme(tableau)` (with the same `controls`)."""
+        return RKScheme(self.tableau, controls=self.controls)
 
     def direct_scheme(self) -> RKScheme:
         """The scheme a direct transcription solves with: `RKScheme(tableau)`.
@@ -316,11 +362,17 @@ class RKScheme:
                 f"`scheme`: the direct transcription with {self.tableau.name} pairs the costates with its adjoint "
                 f"tableau ({self.tableau.name}/adjoint); got costate tableau {self.costate.name}"
             )
-        return RKScheme(self.tableau)
+        return RKScheme(self.tableau, controls=self.controls)
 
     def to_dict(self) -> dict[str, Any]:
-        """``{"tau": None, "tau_costate": None, "name", "tableau"}``, the tableau as in `tableau_dict`."""
-        return {"tau": None, "tau_costate": None, "name": self.name, "tableau": tableau_dict(self)}
+        """``{"tau": None, "tau_costate": None, "name", "tableau", "controls"}``, the tableau as in `tableau_dict`."""
+        return {
+            "tau": None,
+            "tau_costate": None,
+            "name": self.name,
+            "tableau": tableau_dict(self),
+            "controls": self.controls,
+        }
 
 
 def _one_tableau(t: ButcherTableau) -> dict[str, Any]:
@@ -348,7 +400,8 @@ def scheme_from_dict(value: Any) -> Scheme | RKScheme:
             str(d["name"]),
         )
 
-    return RKScheme(read(tab), read(tab["costate"]) if tab.get("costate") is not None else None)
+    costate = read(tab["costate"]) if tab.get("costate") is not None else None
+    return RKScheme(read(tab), costate, value.get("controls", "stages"))
 
 
 def as_scheme(scheme: Scheme | RKScheme | float | str) -> Scheme | RKScheme:
@@ -358,7 +411,8 @@ def as_scheme(scheme: Scheme | RKScheme | float | str) -> Scheme | RKScheme:
     (`RK_SCHEME_NAMES`: ``gauss1`` … ``gauss3``, ``radau1`` … ``radau3``, ``lobatto2``,
     ``lobatto3``, ``trapezoidal``, ``hermite-simpson``, ``lobatto-iiib2``, ``lobatto-iiib3``) is the
     `RKScheme` of that tableau, and ``NAME/COSTATE`` (``radau2/adjoint``, ``lobatto3/lobatto-iiib3``)
-    the partitioned one.
+    the partitioned one.  ``NAME-nodes`` (``trapezoidal-nodes``, ``hermite-simpson-nodes``) is the
+    scheme with controls at the nodes, ``RKScheme(NAME, controls="nodes")``.
 
     Raises
     ------
@@ -373,14 +427,17 @@ def as_scheme(scheme: Scheme | RKScheme | float | str) -> Scheme | RKScheme:
         if key in presets:
             return presets[key]
         state, _, costate = key.partition("/")
+        controls = "stages"
+        if state.endswith(NODES_SUFFIX) and _rk_name(state[: -len(NODES_SUFFIX)]) is not None:
+            state, controls = state[: -len(NODES_SUFFIX)], "nodes"
         if _rk_name(state) is not None:
-            return RKScheme(state, costate or None)
+            return RKScheme(state, costate or None, controls)
         try:
             return Scheme(float(key))
         except ValueError:
             raise InputError(
                 f"`tau` must be a number in [0, 1] or one of iE, MP, eE, got {scheme!r} (a Runge-Kutta scheme is "
-                f"one of {', '.join(RK_SCHEME_NAMES)}, or NAME/adjoint, NAME/COSTATE_NAME)"
+                f"one of {', '.join(RK_SCHEME_NAMES)}, or NAME/adjoint, NAME/COSTATE_NAME, NAME-nodes)"
             ) from None
     return Scheme(scheme)  # type: ignore[arg-type]
 
@@ -393,7 +450,8 @@ def as_tau_scheme(value: Scheme | float | str) -> Scheme:
     InputError
         Naming `tau`, when `value` is not a τ-scheme.
     """
-    if isinstance(value, str) and _rk_name(value.partition("/")[0]) is not None:
+    head = value.partition("/")[0].strip().lower() if isinstance(value, str) else ""
+    if isinstance(value, str) and _rk_name(head.removesuffix(NODES_SUFFIX)) is not None:
         raise InputError(
             f"`tau` must be a number in [0, 1] or one of iE, MP, eE, got {value!r} (give a Runge-Kutta "
             "scheme as `scheme`, --scheme on the command line)"

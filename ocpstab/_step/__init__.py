@@ -61,6 +61,7 @@ from ._layout import Layout as Layout
 from ._layout import StepFunctions as StepFunctions
 from ._layout import map_blocks as map_blocks
 from ._layout import map_nested as map_nested
+from ._nodes import NodeStep as NodeStep
 from ._rk import RKStep as RKStep
 from ._tau import N_SCHEME_PARAMETERS as N_SCHEME_PARAMETERS
 from ._tau import TauStep as TauStep
@@ -72,6 +73,7 @@ __all__ = [
     "N_SCHEME_PARAMETERS",
     "TAU_STEP",
     "Layout",
+    "NodeStep",
     "RKStep",
     "Step",
     "StepFunctions",
@@ -89,13 +91,15 @@ __all__ = [
 #: The step of every τ-scheme.
 TAU_STEP = TauStep()
 
-#: A step class: `TauStep` or `RKStep`.
-Step = TauStep | RKStep
+#: A step class: `TauStep`, `RKStep` or `NodeStep`.
+Step = TauStep | RKStep | NodeStep
 
 
 def step_for(scheme: Scheme | RKScheme) -> Step:
-    """The step of `scheme`: `TAU_STEP` for a τ-scheme, ``RKStep(s)`` for an s-stage scheme."""
-    return TAU_STEP if scheme.kind == "tau" else RKStep(scheme.stages)
+    """The step of `scheme`: `TAU_STEP` for a τ-scheme, ``RKStep(s)`` for an s-stage scheme (``NodeStep(s)`` with node controls)."""
+    if scheme.kind == "tau":
+        return TAU_STEP
+    return NodeStep(scheme.stages) if getattr(scheme, "controls", "stages") == "nodes" else RKStep(scheme.stages)
 
 
 def parameter_vector(problem: Problem, dt: float, scheme: Scheme | RKScheme, values: Mapping[str, float]) -> np.ndarray:

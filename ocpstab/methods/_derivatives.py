@@ -89,14 +89,15 @@ def derivative_functions(
     offset = layout.window_offsets()  # global index of z_n[0]
 
     # ---------------- objective and gradient
-    xN = w[nw - nx :]
+    xo = nw - layout.n_node  # index of x_N: the last node is (x_N, …)
+    xN = w[xo : xo + nx]
     phi = problem.functions["phi"](xN, p)
     xs = ca.SX.sym("x", nx)
     ps = ca.SX.sym("p", problem.p.numel())
     phi_sx = problem.functions["phi"](xs, ps)
     dphi = ca.Function("dphi", [xs, ps], [ca.gradient(phi_sx, xs)])(xN, p)
     f = ca.sum2(Lrow) + phi
-    rows = np.concatenate([(offset[:, None] + np.arange(nz)[None, :]).ravel(), nw - nx + np.arange(nx)])
+    rows = np.concatenate([(offset[:, None] + np.arange(nz)[None, :]).ravel(), xo + np.arange(nx)])
     sp_g, S_g = _scatter(rows, np.zeros_like(rows), (nw, 1))
     grad = ca.mtimes(S_g, ca.vertcat(ca.vec(grads), dphi))
     grad_f = ca.Function("nlp_grad_f", [w, P], [f, ca.densify(ca.MX(sp_g, grad))], ["x", "p"], ["f", "grad_f_x"])
@@ -119,8 +120,8 @@ def derivative_functions(
     tsp = hphi.sparsity()
     tr_, tc_ = np.array(tsp.get_triplet()[0], dtype=np.int64), np.array(tsp.get_triplet()[1], dtype=np.int64)
     tvals = ca.Function("hphi", [xs, ps], [ca.vertcat(*hphi.nonzeros())])(xN, p) if tsp.nnz() else ca.MX(0, 1)
-    rows = np.concatenate([(offset[:, None] + hr[None, :]).ravel(), nw - nx + tr_])
-    cols = np.concatenate([(offset[:, None] + hc[None, :]).ravel(), nw - nx + tc_])
+    rows = np.concatenate([(offset[:, None] + hr[None, :]).ravel(), xo + tr_])
+    cols = np.concatenate([(offset[:, None] + hc[None, :]).ravel(), xo + tc_])
     sp_h, S_h = _scatter(rows, cols, (nw, nw))
     hvals = ca.mtimes(S_h, ca.vertcat(ca.vec(hnz), lamf * tvals))
     hess_lag = ca.Function(

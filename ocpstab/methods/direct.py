@@ -165,11 +165,18 @@ class DirectTranscription:
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Split the decision variables into x (N+1, nx) and u (N s, nu)."""
-        x, local = self.layout.unpack(w)
-        return x, self.step.direct_parts(self.problem, local)[0]
+        return self.parts(w)[:2]
+
+    def parts(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """x (N+1, nx), u (N s, nu, one row per stage) and the stage states (N s, nx; None for a τ-scheme)."""
+        nodes, local = self.layout.unpack(w)
+        if getattr(self.step, "shared_controls", False):
+            return self.step.direct_split(self.problem, nodes, local)
+        u, stage_x = self.step.direct_parts(self.problem, local)
+        return nodes, u, stage_x
 
     def pack(self, x: np.ndarray, local: np.ndarray) -> np.ndarray:
-        """w from nodal x and the local blocks (N, n_local): the controls u for a τ-scheme."""
+        """w from the nodes (nodal x; (x, u) with node controls) and the local blocks (N, n_local)."""
         return self.layout.pack(x, local)
 
     def warm_solver(self) -> ca.Function:
@@ -208,7 +215,7 @@ def _transcribe(problem: Problem, N: int, ipopt_options: dict, step: Step = TAU_
     p = model_parameters(problem, P)
     Z = layout.windows(w)
     G, Lrow = map_blocks(steps.state, N, [Z], [P])
-    xN = w[layout.size - nx :]
+    xN = w[layout.size - layout.n_node : layout.size - layout.n_node + nx]  # the last node is (x_N, …)
     g = ca.vertcat(w[:nx] - problem.functions["x0"](p), ca.vec(G))
     J = ca.sum2(Lrow) + problem.functions["phi"](xN, p)
     derivatives = derivative_functions(problem, layout, w, P, step)
@@ -231,9 +238,7 @@ def _transcribe(problem: Problem, N: int, ipopt_options: dict, step: Step = TAU_
         nodal=nodal,
         objective=ca.Function("objective", [w, P], [J]),
         ipopt_options=ipopt_options,
-        control_index=(layout.window_offsets()[:, None, None] + step.control_offsets(problem)[None]).reshape(
-            -1, problem.nu
-        ),
+        control_index=_control_index(problem, layout, step),
         derivatives=derivatives,
         step=step,
     )
@@ -300,7 +305,10 @@ class Direct(Method):
             if start.vector.size != tr.size:
                 raise InputError(f"`guess` vector must have {tr.size} entries for N = {tr.N}, got {start.vector.size}")
             return start.vector, None
-        w0 = tr.pack(start.x, tr.step.direct_local(tr.problem, P, start.x, start.u))
+        if getattr(tr.step, "shared_controls", False):
+            w0 = tr.pack(*tr.step.direct_start(tr.problem, P, start.x, start.u))
+        else:
+            w0 = tr.pack(start.x, tr.step.direct_local(tr.problem, P, start.x, start.u))
         if start.lam is None:
             return w0, None
         mu = tr.step.warm_multipliers(tr.problem, P, start.lam, start.multipliers)
@@ -361,8 +369,7 @@ class Direct(Method):
             viol = dual = math.inf
             lam = np.full((N + 1, nx), np.nan)
             scale = 1.0
-        x, local = tr.layout.unpack(w)
-        u, stage_x = tr.step.direct_parts(problem, local)
+        x, u, stage_x = tr.parts(w)
         mult = -lam_g[nx:].reshape(N, -1)
         nu_bound = None
         if bounded:
@@ -397,6 +404,13 @@ class Direct(Method):
             residual_detail=f"constraint violation {viol:.3e}, Lagrangian gradient {dual:.3e}",
             stats=stats,
         )
+
+
+def _control_index(problem: Problem, layout: Layout, step: Step) -> np.ndarray:
+    """Position in w of each control, (N s, nu), one row per stage (a shared node control twice)."""
+    if getattr(step, "shared_controls", False):
+        return step.control_index(problem, layout)
+    return (layout.window_offsets()[:, None, None] + step.control_offsets(problem)[None]).reshape(-1, problem.nu)
 
 
 def _per_control(values: np.ndarray, weights, N: int) -> np.ndarray:
