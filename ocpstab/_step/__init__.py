@@ -96,7 +96,7 @@ Step = TauStep | RKStep | NodeStep
 
 
 def step_for(scheme: Scheme | RKScheme) -> Step:
-    """The step of `scheme`: `TAU_STEP` for a τ-scheme, ``RKStep(s)`` for s stages, ``NodeStep(s)`` with node controls."""
+    """The step of `scheme`: `TAU_STEP` (τ-scheme), ``RKStep(s)`` (s stages), ``NodeStep(s)`` (node controls)."""
     if scheme.kind == "tau":
         return TAU_STEP
     return NodeStep(scheme.stages) if getattr(scheme, "controls", "stages") == "nodes" else RKStep(scheme.stages)
