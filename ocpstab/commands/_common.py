@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..models import load_model
 from ..plots import check_figure_output, render_figure
 from ..problem import Problem
-from ..scheme import RK_SCHEME_NAMES, RKScheme, Scheme, as_tau_scheme
+from ..scheme import NODES_SUFFIX, RK_SCHEME_NAMES, RKScheme, Scheme, as_tau_scheme
 
 __all__ = [
     "METHODS",
@@ -116,6 +116,14 @@ def add_point_arguments(parser: argparse.ArgumentParser, *, alpha: bool = True) 
         help="with --scheme: the indirect scheme's costate tableau, 'adjoint' (the direct transcription's pairing) "
         "or a scheme name with as many stages; the direct method accepts only 'adjoint' (default: the --scheme "
         "tableau itself)",
+    )
+    parser.add_argument(
+        "--controls",
+        default=None,
+        choices=("stages", "nodes"),
+        help="with --scheme: 'stages' (one control per stage and step) or 'nodes' (the controls at the nodes shared by "
+        "the two steps that meet there, the interior stages' kept: trapezoidal and hermite-simpson as many codes "
+        "transcribe them; direct method only; a scheme name NAME-nodes says the same) (default: stages)",
     )
     parser.add_argument(
         "--tau-costate",
@@ -291,7 +299,9 @@ def _scheme(args: argparse.Namespace) -> Scheme | RKScheme | None:
     if name is not None:
         if getattr(args, "tau_costate", None) is not None:
             raise InputError("`--tau-costate` applies to --tau; with --scheme give the costate tableau as --costate")
-        return _rk_scheme(name, costate_name)
+        return _rk_scheme(name, costate_name, getattr(args, "controls", None))
+    if getattr(args, "controls", None) is not None:
+        raise InputError("`--controls` applies to --scheme (a Runge-Kutta scheme), not to --tau")
     if costate_name is not None:
         raise InputError("`--costate` applies to --scheme; with --tau give the costate tau as --tau-costate")
     if tau is None:
@@ -310,17 +320,32 @@ def _scheme(args: argparse.Namespace) -> Scheme | RKScheme | None:
     return Scheme(scheme.tau_x, costate)
 
 
-def _rk_scheme(name: str, costate: str | None) -> RKScheme:
-    """--scheme NAME with --costate NAME|adjoint."""
+def _rk_scheme(name: str, costate: str | None, controls: str | None = None) -> RKScheme:
+    """--scheme NAME (or NAME-nodes) with --costate NAME|adjoint and --controls stages|nodes."""
+    base = name.strip()
+    named = "stages"
+    if base.lower().endswith(NODES_SUFFIX):
+        base, named = base[: -len(NODES_SUFFIX)], "nodes"
+    if controls is not None and named == "nodes" and controls != "nodes":
+        raise InputError(f"`--controls {controls}` contradicts --scheme {name} (a NAME-nodes scheme has node controls)")
     try:
-        scheme = RKScheme(name.strip())
+        scheme = RKScheme(base)
     except InputError:
-        raise InputError(f"`--scheme` must be one of {', '.join(RK_SCHEME_NAMES)}, got {name!r}") from None
+        raise InputError(
+            f"`--scheme` must be one of {', '.join(RK_SCHEME_NAMES)} (or NAME-nodes), got {name!r}"
+        ) from None
+    controls = controls or named
+    if controls == "nodes":
+        try:
+            scheme = RKScheme(scheme.tableau, controls="nodes")
+        except InputError as exc:
+            raise InputError(f"`--controls nodes` cannot be used with --scheme {name}: {exc}") from None
     if costate is None:
         return scheme
     key = costate.strip()
     try:
-        return RKScheme(scheme.tableau, "adjoint" if key.lower() == "adjoint" else RKScheme(key).tableau)
+        other = "adjoint" if key.lower() == "adjoint" else RKScheme(key).tableau
+        return RKScheme(scheme.tableau, other, scheme.controls)
     except InputError as exc:
         if "`costate`" in str(exc):  # the pair does not exist: another number of stages or other weights
             why = str(exc).partition(": ")[2]

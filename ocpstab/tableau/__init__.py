@@ -27,6 +27,10 @@ from ._data import preset_names as preset_names
 from ._data import radau_iia as radau_iia
 from ._data import tableau_for as tableau_for
 from ._data import tau_tableau as tau_tableau
+from ._nodes import node_control_alpha_threshold as node_control_alpha_threshold
+from ._nodes import node_control_eigenvalues as node_control_eigenvalues
+from ._nodes import node_control_oscillates as node_control_oscillates
+from ._nodes import node_control_pencil as node_control_pencil
 from ._orders import MAX_ORDER as MAX_ORDER
 from ._orders import classical_order as classical_order
 from ._orders import is_symplectic as is_symplectic
@@ -75,6 +79,10 @@ __all__ = [
     "jellyfish_matrix",
     "lobatto_iiia",
     "lobatto_iiib",
+    "node_control_alpha_threshold",
+    "node_control_eigenvalues",
+    "node_control_oscillates",
+    "node_control_pencil",
     "order_residuals",
     "oscillation_onset_gamma_dt",
     "partitioned_order",
