@@ -53,6 +53,13 @@ and control equations are the direct ones.  This holds for any smooth problem an
 indirect method (and, for compatibility, ``Result.stats["lam_nodal"]``); ``Result.pairing``
 records the indirect scheme they solve.
 
+Node controls
+-------------
+With ``RKScheme(..., controls="nodes")`` (`ocpstab._step._nodes.NodeStep`) the node is (x_n, u_n): the
+control at a node is one unknown shared by the two steps that meet there.  The constraints, their
+multipliers and the nodal and stage costates are those of the stage controls; the node's control
+minimises H at the b-weighted mean of its two stage costates (docs/theory-rk.md).
+
 Building and solving
 --------------------
 The per-step Function is mapped over blocks of `BLOCK` steps (expanded to SX
