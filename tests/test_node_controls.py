@@ -344,13 +344,13 @@ def test_names_and_round_trip():
 
 def test_result_json_keys(jelly, tmp_path):
     r = ocpstab.solve(jelly, 0.1, _nodes("hermite-simpson"), {"alpha": 1e-2}, method="direct")
-    data = r.to_dict() if hasattr(r, "to_dict") else None
+    data = r.to_dict()
     assert r.success
     assert r.u.shape == (3 * r.N, 1) and r.t_u.shape == (3 * r.N,)
     assert r.multipliers.shape == (3 * r.N, 1) and r.lam.shape == (r.N + 1, 1)
     assert r.pairing == RKScheme("lobatto3", "adjoint", "nodes")
-    if data is not None:
-        assert data["scheme"] == "lobatto3-nodes"
+    assert data["scheme"] == "lobatto3-nodes"
+    assert data["pairing"]["name"] == "lobatto3-nodes/adjoint" and data["pairing"]["controls"] == "nodes"
 
 
 # ---------------------------------------------------------------------- bad input
