@@ -137,7 +137,7 @@ def main() -> None:
             assert all(r.success for r in rs), rs[-1].message
             solve = min(r.solve_s for r in rs)
             Am, bv, layout = assemble(problem, N, dt, scheme, values)
-            spt, wsp = best(lambda: spsolve(Am, bv), reps)
+            spt, wsp = best(lambda Am=Am, bv=bv: spsolve(Am, bv), reps)
             nodes, _ = layout.unpack(wsp)
             dx = float(np.abs(nodes[:, : problem.nx] - rs[-1].x).max())
             build = min(builds)
@@ -164,7 +164,7 @@ def main() -> None:
             dsolve = min(d.solve_s for d in ds)
             hand = hand_nlp(N, s)
             P = parameter_vector(problem, dt, scheme, values)
-            hst, sol = best(lambda: hand(x0=0, p=P, lbg=0, ubg=0), reps)
+            hst, sol = best(lambda hand=hand, P=P: hand(x0=0, p=P, lbg=0, ubg=0), reps)
             assert hand.stats()["success"]
             wh = np.asarray(sol["x"]).ravel()
             vh = np.concatenate([wh[:1], wh[1:].reshape(N, 2 * s + 1)[:, -1]])

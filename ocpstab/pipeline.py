@@ -255,8 +255,11 @@ def _result(
     verdict, reason = dichotomy_verdict(problem, result)
     # a control entering H linearly (∂²H/∂u² structurally singular, solvable only directly) has no
     # eliminated-control analysis: nothing to judge, so no flag
-    if verdict is True or (verdict is None and (status is not Status.SUCCESS or not problem.control_regular)):
+    if verdict is True:
         return result
+    node_controls = getattr(result.pairing, "node_controls", False)
+    if verdict is None and (status is not Status.SUCCESS or not problem.control_regular or node_controls):
+        return replace(result, stats={**stats, "dichotomy": reason}) if node_controls else result
     flag = Status.DICHOTOMY_LOST if verdict is False else Status.DICHOTOMY_UNKNOWN
     was = f" (solver outcome: {status.value})" if status is not Status.SUCCESS else ""
     message = f"{out.solver_message}{was}. {flag.explanation} {reason}"

@@ -96,16 +96,17 @@ def dichotomy_verdict(problem: Problem, result: Result) -> tuple[bool | None, st
 
     Not judged: a point or step where the model gives NaN or infinite derivatives (for example
     parameter values at which 1/α or 1/m overflow); the steps of a nonlinear solution that can
-    be judged still are.  Not judged either, and not flagged: a scheme with node controls
-    (``RKScheme(..., controls="nodes")``), which has no one-step map on (x, λ).
+    be judged still are.  Not judged either: a scheme with node controls
+    (``RKScheme(..., controls="nodes")``), which has no one-step map on (x, λ); the pipeline does
+    not flag such a solve and records the reason in ``stats["dichotomy"]``.
     """
     problem = check_problem(problem)
     if not isinstance(result, Result):
         raise InputError(f"`result` must be an ocpstab.Result, got {type(result).__name__}")
-    if getattr(result.pairing, "controls", "stages") == "nodes":
-        # node controls couple two steps through the shared control: no one-step map on (x, λ) to judge;
-        # not flagged (the jellyfish's pencil keeps a reciprocal pair off the unit circle, docs/theory-rk.md)
-        return True, ""
+    if getattr(result.pairing, "node_controls", False):
+        # node controls couple two steps through the shared control: no one-step map on (x, λ) to judge
+        # (the jellyfish's pencil keeps a reciprocal pair off the unit circle, docs/theory-rk.md)
+        return None, "not judged: node controls have no one-step map on (x, lambda)"
     if problem.is_linear_quadratic:
         counts = lq_dichotomy(problem, result.dt, result.pairing, result.params)
         if counts is None:

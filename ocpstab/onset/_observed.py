@@ -166,7 +166,8 @@ def observed_onset(
     threshold, noise_rtol : float
         Passed to `ocpstab.oscillation.oscillation_index`.
     theory : bool
-        Also compute the theoretical onset (linear-quadratic models only).
+        Also compute the theoretical onset (linear-quadratic models only, and not for node controls,
+        which have no one-step transfer matrix: the note says so).
     confirm : int
         An oscillatory scan point is taken as the onset only if none of the next `confirm`
         scan points below it is a successful non-oscillatory solve (a real onset persists as
@@ -195,8 +196,11 @@ def observed_onset(
     else:
         solver = getattr(solve, "__name__", "user solve")
     theory_alpha = None
-    if theory and problem.is_linear_quadratic:
-        theory_alpha = theoretical_onset(problem, dt, m.pairing(scheme), values, alpha_range=(lo, hi)).alpha
+    pairing = m.pairing(scheme)
+    # node controls couple two steps: there is no one-step transfer matrix to take the theory from
+    no_theory = getattr(pairing, "node_controls", False)
+    if theory and problem.is_linear_quadratic and not no_theory:
+        theory_alpha = theoretical_onset(problem, dt, pairing, values, alpha_range=(lo, hi)).alpha
     errors: list[str] = []
 
     def oscillates(alpha: float) -> bool | None:
@@ -234,6 +238,8 @@ def observed_onset(
         note += f"; {len(failed)} solve(s) failed (alpha {_alphas(failed)}) and were not used"
     if errors:
         note += f"; the solve raised {errors[0]}"
+    if theory and no_theory and problem.is_linear_quadratic:
+        note += "; no theory: node controls have no one-step transfer matrix"
     bracket = (found.lower, found.upper) if found.kind == "crossing" else None
     return ObservedOnset(
         found.alpha, theory_alpha, bracket, (lo, hi), m.name, scheme, float(dt), found.probes, failed, solver, note
