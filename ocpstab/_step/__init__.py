@@ -38,8 +38,13 @@ state constraint (direct) and cost
 discrete Euler–Lagrange residual (indirect, the paper's Eq. 6 for τ_λ = τ; with control bounds
 the control row is the discrete minimum principle u_n − proj_[lb, ub](u_n − ∇ᵤH))
 
-    r_n = [(λ_{n−1} − λ_n)/Δt − ∇ₓH(x_{n−τ}, u_n, λ_{n−τ_λ});  (x_n − x_{n−1})/Δt − f(x_{n−τ}, u_n, p);
-           ∇ᵤH(x_{n−τ}, u_n, λ_{n−τ_λ})];
+    r_n = [(λ_{n−1} − λ_n)/Δt − ∇ₓH(x_{n−τ}, u_n, λ_{n−τ_λ});  ∇ᵤH(x_{n−τ}, u_n, λ_{n−τ_λ});
+           (x_n − x_{n−1})/Δt − f(x_{n−τ}, u_n, p)];
+
+in the order (adjoint, control, state) of the unknowns (λ_{n−1}, u_n, x_n) they pair with: with the
+unknowns interleaved as above, the Jacobian of the whole system then has a structurally nonzero
+diagonal (a regular control), which the structural-rank check of ``casadi.rootfinder`` and the
+fill-reducing ordering of the indirect method rely on (an s-stage step orders its rows the same way);
 
 nodal costate from a direct multiplier μ_n (see `ocpstab.methods.direct`)
 

@@ -14,10 +14,12 @@ With the multipliers ξ_{n,i} = −λ_g[G_{n,i}], μ_n = −λ_g[g_n] the nodal 
 λ_{n−1} = μ_n + Σ_i ξ_{n,i} (and λ_N = ∇φ(x_N) = μ_N), and the stage costates
 Λ_{n,i} = μ_n + Σ_j (a_ji / b_i) ξ_{n,j} (docs/theory-rk.md).
 
-Indirect window [z_{n−1}, X_1 … X_s, Λ_1 … Λ_s, U_1 … U_s, z_n], z = (x, λ), H_i = H(X_i, U_i, Λ_i):
+Indirect window [z_{n−1}, X_1 … X_s, Λ_1 … Λ_s, U_1 … U_s, z_n], z = (x, λ), H_i = H(X_i, U_i, Λ_i), rows in
+this order:
 
+    (λ_{n−1} − λ_n)/Δt − Σ_i b_i ∇ₓH_i,
     (X_i − x_{n−1})/Δt − Σ_j a_ij f_j,      (λ_{n−1} − Λ_i)/Δt − Σ_j ā_ij ∇ₓH_j,      ∇ᵤH_i   (every stage),
-    (x_n − x_{n−1})/Δt − Σ_i b_i f_i,       (λ_{n−1} − λ_n)/Δt − Σ_i b_i ∇ₓH_i;
+    (x_n − x_{n−1})/Δt − Σ_i b_i f_i;
 
 with control bounds each stage's control row is U_i − proj_[lb, ub](U_i − ∇ᵤH_i), as for the τ-scheme.
 """
@@ -102,12 +104,14 @@ def _build(problem: Problem, s: int) -> StepFunctions:
         control = [U[i] - ca.fmin(ca.fmax(U[i] - hu[i], lb), ub) for i in range(s)]
     else:
         control = hu
+    # rows in the order of the unknowns they pair with on the diagonal, (λ_{n−1}, X, Λ, U, x_n): the nodal
+    # adjoint, the stage states, the stage adjoints, the controls, the nodal state (see `Layout`)
     r = ca.vertcat(
+        (lp - ln) / dt - _combination(b, hx),
         *[(X[i] - xp) / dt - _combination(A[i], f) for i in range(s)],
         *[(lp - Lam[i]) / dt - _combination(Abar[i], hx) for i in range(s)],
         *control,
         (xn - xp) / dt - _combination(b, f),
-        (lp - ln) / dt - _combination(b, hx),
     )
     euler_lagrange = ca.Function("step_euler_lagrange", [zi, P], [r], ["window", "P"], ["r"])
     control_gradient = ca.Function("step_control_gradient", [zi, P], [ca.vertcat(*hu)], ["window", "P"], ["hu"])

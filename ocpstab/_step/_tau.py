@@ -58,7 +58,9 @@ def _build(problem: Problem) -> StepFunctions:
         control = ui - ca.fmin(ca.fmax(ui - hu, lb), ub)
     else:
         control = hu
-    r = ca.vertcat((zp[nx:] - zn[nx:]) / dt - hx, (zn[:nx] - zp[:nx]) / dt - fi, control)
+    # rows (adjoint, control, state): row block k of a step pairs with column block k of its unknowns
+    # (λ_{n−1}, u_n, x_n), so the diagonal of the whole Jacobian is structurally nonzero (see `Layout`)
+    r = ca.vertcat((zp[nx:] - zn[nx:]) / dt - hx, control, (zn[:nx] - zp[:nx]) / dt - fi)
     euler_lagrange = ca.Function("step_euler_lagrange", [zi, P], [r], ["window", "P"], ["r"])
     control_gradient = ca.Function("step_control_gradient", [zi, P], [hu], ["window", "P"], ["hu"])
     running = ca.Function(
