@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 
 from .._format import fmt_value
 from ..models import MODELS
@@ -17,6 +18,34 @@ def control_bounds_text(problem) -> str:
         lo, hi = (str(e).removeprefix("(").removesuffix(")") for e in (problem.lbu[i], problem.ubu[i]))
         parts.append(f"{lo} <= {name} <= {hi} (at the defaults {fmt_value(lb[i])} .. {fmt_value(ub[i])})")
     return "; ".join(parts)
+
+
+#: Consecutive names from which `name_list` writes a run as its first and last name.
+RUN = 4
+
+
+def name_list(names: list[str]) -> str:
+    """The names joined by commas, each run of indexed names (y_0, y_1, …, y_49) written as ``y_0 … y_49 (50)``.
+
+    A run is at least `RUN` names with the same stem and consecutive integer suffixes; other names
+    are listed as they are.
+    """
+    parts: list[str] = []
+    i = 0
+    while i < len(names):
+        hit = re.fullmatch(r"(.*?)(\d+)(\W*)", names[i])
+        j = i + 1
+        if hit is not None:
+            stem, first, tail = hit.group(1), int(hit.group(2)), hit.group(3)
+            while j < len(names) and names[j] == f"{stem}{first + j - i}{tail}":
+                j += 1
+        if j - i >= RUN:
+            parts.append(f"{names[i]} … {names[j - 1]} ({j - i})")
+        else:
+            j = i + 1
+            parts.append(names[i])
+        i = j
+    return ", ".join(parts)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -43,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         problem = load_quietly(name)
         lines = [
             f"{problem.name}: {problem.description}",
-            f"  states {', '.join(problem.state_names)}; controls {', '.join(problem.control_names)}",
+            f"  states {name_list(problem.state_names)}; controls {name_list(problem.control_names)}",
         ]
         if problem.has_bounds:
             lines.append(f"  control bounds: {control_bounds_text(problem)}")

@@ -7,10 +7,12 @@ from collections.abc import Mapping
 from typing import Any
 
 import casadi as ca
+import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["ABSTOL_SOLVERS", "ROOTFINDERS", "ROOT_ABSTOL", "make_rootfinder"]
+__all__ = ["ABSTOL_SOLVERS", "AMD_MIN_BLOCK", "ORDERINGS", "ROOTFINDERS", "ROOT_ABSTOL", "fill_reducing_order",
+           "make_rootfinder", "uses_amd"]  # fmt: skip
 
 #: The rootfinder's own absolute target on the max-norm residual (tighter than the accepted
 #: tol·max(1, ‖w‖∞) of `ocpstab.methods.Indirect`, which decides success).
@@ -83,3 +85,38 @@ def casadi_reason(text: str) -> str:
             return " ".join(hit.group(0).split())
     lines = [ln.strip() for ln in text.strip().splitlines() if ln.strip()]
     return lines[0] if lines else "rejected"
+
+
+# ---------------------------------------------------------------------- the order of the unknowns
+#: Orderings of the unknowns and equations the rootfinder factorises: ``"natural"`` (interleaved per step,
+#: banded), ``"amd"`` (one symmetric approximate-minimum-degree permutation of both), ``"auto"`` (``"amd"``
+#: from `AMD_MIN_BLOCK` unknowns per step on, ``"natural"`` below).
+ORDERINGS = ("auto", "amd", "natural")
+
+#: Unknowns per step from which ``ordering="auto"`` permutes by AMD.  CasADi's ``csparse`` LU factorises
+#: in the given order: the natural one fills the whole band of the interleaved unknowns, about
+#: (3 n_step)² entries per step, which is nothing for the small models and 120 · nx² · N bytes for the
+#: heat model (nx = 400, N = 400: beyond 8 GB); the AMD order fills a tenth of that there.  Below this
+#: size the band is as small as any fill and the permutation only costs time (benchmarks/bench_heat.py).
+AMD_MIN_BLOCK = 24
+
+
+def uses_amd(ordering: str, n_block: int, solver: str, options: Mapping[str, Any]) -> bool:
+    """Whether the rootfinder factorises the AMD-permuted system: ``ordering`` resolved for a step of `n_block`.
+
+    Only ``newton`` with the ``csparse`` LU (the default) is permuted; the others order for fill
+    themselves (``fast_newton``'s sparse QR, ``linear_solver`` ``qr`` or ``mumps``) or do not factorise
+    the Jacobian as given (``kinsol``, ``ipopt``).
+    """
+    if solver != "newton" or options.get("linear_solver", "csparse") != "csparse":
+        return False
+    return ordering == "amd" or (ordering == "auto" and n_block >= AMD_MIN_BLOCK)
+
+
+def fill_reducing_order(pattern: ca.Sparsity) -> np.ndarray:
+    """The AMD permutation of the symmetric pattern of J + Jᵀ, J the square sparsity `pattern`.
+
+    Applied to the unknowns and the equations alike it keeps the diagonal on the diagonal (the
+    step's rows pair with its unknowns, see `ocpstab._step`), so the LU's pivots stay there.
+    """
+    return np.asarray((pattern + pattern.T).amd(), dtype=np.int64)

@@ -12,8 +12,9 @@ scheme (τ_λ = 1 − τ is the direct transcription's pairing).
 
 The per-step residual (`ocpstab._step`) is one SX Function mapped over the N steps in MX; Δt, τ,
 τ_λ and every model parameter are inputs, so one build per N serves all of them.  Unknowns are
-interleaved per step, w = [x_0, λ_0, u_1, x_1, λ_1, …, u_N, x_N, λ_N], which keeps the sparse LU's
-fill-in banded.
+interleaved per step, w = [x_0, λ_0, u_1, x_1, λ_1, …, u_N, x_N, λ_N], and each step's equations are
+ordered like them, which keeps the sparse LU's fill-in banded; a model with many unknowns per step
+(the heat model) is factorised in an AMD order instead (``ordering``, `ocpstab.methods._indirect_system`).
 """
 
 from __future__ import annotations
@@ -27,72 +28,18 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .._step import TAU_STEP, Layout, Step, map_nested, model_parameters, parameter_vector, split_parameters
+from .._step import TAU_STEP, Layout, Step, parameter_vector, split_parameters
 from ..errors import InputError
 from ..linear.dichotomy import free_arc_dichotomy
 from ..problem import Problem
 from ..scheme import RKScheme, Scheme, as_scheme
 from ._cache import cached_transcription
-from ._rootfinders import ABSTOL_SOLVERS, ROOT_ABSTOL, ROOTFINDERS, make_rootfinder
+from ._indirect_system import residual_and_jacobian as _residual_and_jacobian  # noqa: F401 (tests, benchmarks)
+from ._indirect_system import system as _system
+from ._rootfinders import ABSTOL_SOLVERS, ORDERINGS, ROOT_ABSTOL, ROOTFINDERS, make_rootfinder, uses_amd
 from .base import Method, Outcome, Start, check_options, check_tol
 
 __all__ = ["Indirect", "IndirectTranscription", "continuation_path"]
-
-
-def _residual_and_jacobian(
-    problem: Problem, layout: Layout, step: Step = TAU_STEP
-) -> tuple[ca.Function, ca.Function, ca.Function, ca.Function]:
-    """The residual G(w, P), its Jacobian assembled blockwise from a mapped per-step Jacobian, the cost, ∇ᵤH.
-
-    Notes
-    -----
-    Letting CasADi differentiate the mapped residual costs ~50 µs/step to build; the per-step
-    Jacobian is instead taken with respect to step n's window [z_{n−1}, local_n, z_n] (contiguous in w),
-    mapped over the steps, and its nonzeros are placed into the global sparsity pattern computed
-    once with numpy.  The Jacobian is the same to the last bit (tests compare it with CasADi's own).
-    """
-    nx, N = problem.nx, layout.N
-    nz, nc, n = layout.n_node, layout.n_block, layout.size
-    steps = step.functions(problem)
-    win = ca.SX.sym("window", layout.n_window)
-    Ps = ca.SX.sym("P", steps.euler_lagrange.size1_in(1))
-    r = steps.euler_lagrange(win, Ps)
-    Jb = ca.jacobian(r, win)
-    spb = Jb.sparsity()
-    step_jac = ca.Function("step_jac", [win, Ps], [ca.sparsity_cast(Jb, ca.Sparsity.dense(spb.nnz(), 1)), r])
-    # terminal condition lambda_N - dphi(x_N) and its Jacobian with respect to [x_N, lambda_N]
-    zN = ca.SX.sym("zN", nz)
-    p_s = model_parameters(problem, Ps)
-    term = zN[nx:] - problem.functions["dphi"](zN[:nx], p_s)
-    Jt = ca.jacobian(term, zN)
-    spt = Jt.sparsity()
-    term_fun = ca.Function("terminal", [zN, Ps], [ca.sparsity_cast(Jt, ca.Sparsity.dense(spt.nnz(), 1)), term])
-
-    w = ca.MX.sym("w", n)
-    P = ca.MX.sym("P", Ps.numel())
-    p = model_parameters(problem, P)
-    Jv, R = map_nested(step_jac, N, [1])(layout.windows(w), P)
-    Jtv, gt = term_fun(w[n - nz :], P)
-    g = ca.vertcat(w[:nx] - problem.functions["x0"](p), ca.vec(R), gt)
-
-    rb, cb = (np.asarray(v) for v in spb.get_triplet())
-    rt, ct = (np.asarray(v) for v in spt.get_triplet())
-    k = np.arange(N)[:, None]
-    rows = np.concatenate([np.arange(nx), (nx + k * nc + rb).ravel(), n - nx + rt])
-    cols = np.concatenate([np.arange(nx), (layout.window_offsets()[:, None] + cb).ravel(), n - nz + ct])
-    order = np.lexsort((rows, cols))
-    colind = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=n))])
-    sparsity = ca.Sparsity(n, n, colind.tolist(), rows[order].tolist())  # lists: numpy arrays are 20x slower here
-    values = ca.vertcat(ca.MX.ones(nx), ca.vec(Jv), Jtv)
-    J = ca.sparsity_cast(values[order.tolist()], sparsity)
-    G = ca.Function("G", [w, P], [g], ["w", "P"], ["g"])
-    jac = ca.Function("jac_g_w", [w, P], [J, g], ["w", "P"], ["J", "g"])
-
-    # the discrete cost: the steps' running costs and the terminal cost
-    costs = map_nested(steps.running_cost, N, [1])(layout.windows(w), P)
-    cost = ca.Function("cost", [w, P], [ca.sum2(costs) + problem.functions["phi"](w[n - nz : n - nz + nx], p)])
-    hu = ca.Function("control_gradient", [w, P], [map_nested(steps.control_gradient, N, [1])(layout.windows(w), P)])
-    return G, jac, cost, hu
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,7 +57,8 @@ class IndirectTranscription:
     residual : casadi.Function
         ``G(w, P) -> g`` with P = [Δt, τ, τ_λ, p] or [Δt, vec A, b, vec Ā, p].
     rootfinder : casadi.Function
-        ``casadi.rootfinder`` of `residual`: ``(w_guess, P) -> w``.
+        ``casadi.rootfinder`` of `residual`: ``(w_guess, P) -> w``, the unknowns (and the equations) in
+        the order `order` (``w[order]``) when that is given.
     cost : casadi.Function
         ``(w, P) -> discrete cost``.
     control_gradient : casadi.Function
@@ -119,6 +67,12 @@ class IndirectTranscription:
         Plugin name (see `ocpstab.methods._rootfinders.ROOTFINDERS`).
     step : TauStep or RKStep
         The step the transcription is built for (`ocpstab._step.step_for`).
+    order : ndarray of int or None
+        The rootfinder's fill-reducing permutation of the unknowns and equations (None: the natural,
+        interleaved order; see `Indirect`'s ``ordering``).
+    newton_calls : int
+        Rootfinder calls an attempt may make, each from the last point: 1, or on a linear-quadratic
+        problem the one Newton step per call that the residual check accepts (up to 5 calls).
     """
 
     problem: Problem
@@ -130,6 +84,8 @@ class IndirectTranscription:
     control_gradient: ca.Function
     solver: str
     step: Step = TAU_STEP
+    order: np.ndarray | None = None
+    newton_calls: int = 1
 
     @property
     def size(self) -> int:
@@ -176,6 +132,33 @@ def continuation_path(alpha: float, path: Sequence[float] | str | None) -> list[
     if not values or any(not math.isfinite(v) or v <= 0 for v in values):
         raise InputError(f"`continuation` values of alpha must be positive and finite, got {path!r}")
     return [v for v in values if v != alpha]
+
+
+def _root_call(tr: IndirectTranscription, w0: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, bool, str, int | None]:
+    """One call of the rootfinder from w0: (w, its success, its status, its iteration count), w in the natural order."""
+    try:
+        out = np.asarray(tr.rootfinder(w0 if tr.order is None else w0[tr.order], P)).ravel()
+        stats = tr.rootfinder.stats()
+        ok = bool(stats.get("success", False))
+        inner = stats.get("nlpsol") if isinstance(stats.get("nlpsol"), dict) else {}
+        msg = str(stats.get("return_status", inner.get("return_status", "unknown")))
+        count = stats.get("iter_count", inner.get("iter_count"))
+        iters = int(count) if count is not None else None  # kinsol reports no count
+    except RuntimeError as exc:  # a plugin that raises despite error_on_fail=False
+        text = str(exc).strip()
+        return np.full(tr.size, np.nan), False, text.splitlines()[-1] if text else "error", 0
+    if tr.order is None:
+        return out, ok, msg, iters
+    w = np.empty_like(out)
+    w[tr.order] = out
+    return w, ok, msg, iters
+
+
+def _residual(tr: IndirectTranscription, w: np.ndarray, P: np.ndarray) -> float:
+    """Max-norm of the discrete equations at w (natural order), evaluated independently of the solver."""
+    if not np.all(np.isfinite(w)):
+        return math.inf
+    return float(np.max(np.abs(np.asarray(tr.residual(w, P)).ravel()), initial=0.0))
 
 
 @dataclass(frozen=True)
@@ -241,13 +224,25 @@ class Indirect(Method):
         independently of the solver's own report: the one criterion of success.  The solver's own
         stopping tolerance is set no looser than it (``abstol`` = min(1e-10, tol)); a solver that
         stops short of that target (at the round-off floor of a large N) at a point within `tol`
-        has solved the equations, and one that claims success above `tol` has not.
+        has solved the equations, and one that claims success above `tol` has not.  On a
+        linear-quadratic problem Newton's method makes one step per rootfinder call: the first
+        step solves the linear equations and is accepted when it meets `tol` (up to four more
+        refine a point that does not), so the Jacobian is factorised once.
+    ordering : {"auto", "amd", "natural"}
+        The order in which ``newton``'s sparse LU (``csparse``, the default ``linear_solver``)
+        factorises the equations: ``"natural"`` (unknowns interleaved per step, a banded matrix),
+        ``"amd"`` (one symmetric approximate-minimum-degree permutation of the unknowns and the
+        equations, computed once per build), ``"auto"`` (default: ``"amd"`` from
+        `ocpstab.methods._rootfinders.AMD_MIN_BLOCK` unknowns per step on, as for the heat model,
+        whose band would fill 120 · nx² · N bytes).  The other plugins and linear solvers order
+        for themselves.
     """
 
     solver: str = field(default="newton", metadata={"build": True})
     solver_options: Any = field(default=None, metadata={"build": True})
     continuation: Any = "auto"
     tol: float = 1e-8
+    ordering: str = field(default="auto", metadata={"build": True})
 
     name = "indirect"
     multistage = True
@@ -262,6 +257,8 @@ class Indirect(Method):
         object.__setattr__(self, "solver_options", check_options(self.solver_options, "solver_options"))
         object.__setattr__(self, "tol", check_tol(self.tol))
         continuation_path(1.0, self.continuation)  # validate the form before any work
+        if not isinstance(self.ordering, str) or self.ordering not in ORDERINGS:
+            raise InputError(f"`ordering` must be one of {', '.join(ORDERINGS)}, got {self.ordering!r}")
         if isinstance(self.continuation, (list, np.ndarray)):
             object.__setattr__(self, "continuation", tuple(float(v) for v in self.continuation))
 
@@ -271,12 +268,16 @@ class Indirect(Method):
     def build(self, problem: Problem, N: int, step: Step = TAU_STEP) -> IndirectTranscription:
         problem.require_regular_control("the indirect method")
         layout = step.indirect_layout(problem, N)
-        G, jac, cost, hu = _residual_and_jacobian(problem, layout, step)
         options = dict(self.solver_options)
+        system = _system(problem, layout, step, uses_amd(self.ordering, layout.n_block, self.solver, options))
+        calls = 1
         if problem.is_linear_quadratic and self.solver in ("newton", "fast_newton"):
-            # One Newton step solves a linear system; a few more refine it.  Beyond that Newton
-            # only chases round-off (e.g. where the discrete problem is numerically singular).
-            options.setdefault("max_iter", 5)
+            # One Newton step solves a linear system: the rootfinder makes one per call and the residual
+            # check accepts it (a second Jacobian evaluation only to confirm it would cost as much again);
+            # a few more calls refine a point that misses `tol`.  Beyond that Newton only chases round-off
+            # (e.g. where the discrete problem is numerically singular).
+            if "max_iter" not in options:
+                options["max_iter"], calls = 1, 5
             if self.solver == "newton":
                 options.setdefault("line_search", False)  # nothing to search on a linear system
         elif problem.linear_quadratic and self.solver == "newton":
@@ -286,8 +287,11 @@ class Indirect(Method):
             options.setdefault("line_search", False)
         if self.solver in ABSTOL_SOLVERS and self.tol < ROOT_ABSTOL:
             options.setdefault("abstol", self.tol)  # the rootfinder's target never looser than `tol`
-        rf = make_rootfinder(self.solver, G, options, jacobian=jac)
-        return IndirectTranscription(problem, N, layout, G, rf, cost, hu, self.solver, step)
+        rf = make_rootfinder(self.solver, system.root_residual, options, jacobian=system.root_jacobian)
+        return IndirectTranscription(
+            problem, N, layout, system.residual, rf, system.cost, system.control_gradient, self.solver, step,
+            system.order, calls,
+        )  # fmt: skip
 
     def cache_key(self) -> str:
         """`Method.cache_key`, with the rootfinder's tolerance when `tol` sets it (below `ROOT_ABSTOL`)."""
@@ -305,28 +309,24 @@ class Indirect(Method):
 
     def _attempt(self, tr: IndirectTranscription, w0: np.ndarray, P: np.ndarray) -> _Attempt:
         begin = time.perf_counter()
-        try:
-            w = np.asarray(tr.rootfinder(w0, P)).ravel()
-            stats = tr.rootfinder.stats()
-            ok = bool(stats.get("success", False))
-            inner = stats.get("nlpsol") if isinstance(stats.get("nlpsol"), dict) else {}
-            msg = str(stats.get("return_status", inner.get("return_status", "unknown")))
-            count = stats.get("iter_count", inner.get("iter_count"))
-            iters = int(count) if count is not None else None  # kinsol reports no count
-        except RuntimeError as exc:  # a plugin that raises despite error_on_fail=False
-            w = np.full(tr.size, np.nan)
-            text = str(exc).strip()
-            ok, msg, iters = False, text.splitlines()[-1] if text else "error", 0
+        w, ok, msg, iters = _root_call(tr, w0, P)
+        res, calls = _residual(tr, w, P), 1
+        while calls < tr.newton_calls and not ok and not res <= _residual_limit(w, self.tol) and math.isfinite(res):
+            w, ok, msg, more = _root_call(tr, w, P)  # one more Newton step from the last point
+            iters = None if iters is None or more is None else iters + more
+            res, calls = _residual(tr, w, P), calls + 1
         seconds = time.perf_counter() - begin
-        if np.all(np.isfinite(w)):
-            res = float(np.max(np.abs(np.asarray(tr.residual(w, P)).ravel()), initial=0.0))
-        else:
-            res = math.inf
         limit, note = _residual_limit(w, self.tol), ""
         if not ok and res <= limit:
-            # stopped short of its own, tighter target (at the round-off floor of a large system):
-            # the point solves the equations to the one criterion, checked above
-            ok, note = True, f" at a residual within tolerance ({res:.3e} <= {limit:.3e}; its own target was tighter)"
+            # stopped short of its own, tighter target (at the round-off floor of a large system, or after the
+            # one Newton step that solves linear equations): the point solves the equations to the one
+            # criterion, checked above
+            why = (
+                f"{calls} Newton step(s) on the linear equations"
+                if tr.newton_calls > 1
+                else "its own target was tighter"
+            )
+            ok, note = True, f" at a residual within tolerance ({res:.3e} <= {limit:.3e}; {why})"
         return _Attempt(w, ok, msg, iters, res, seconds, note)
 
     def _accepted(self, a: _Attempt) -> bool:
