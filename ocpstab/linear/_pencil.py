@@ -12,7 +12,12 @@ import numpy as np
 
 from .spectra import sorted_discrete
 
-__all__ = ["eigvals", "eliminate", "point_eigenvalues", "step_eigenvalues"]
+__all__ = ["RATIONAL_MIN_NZ", "eigvals", "eliminate", "point_eigenvalues", "step_eigenvalues", "tau_eigenvalues"]
+
+#: Size 2nx of the step from which the step eigenvalues of a τ-scheme with τ_λ = τ come from the continuous
+#: ones (`tau_eigenvalues`, one eigenvalue problem of size 2nx) rather than from the pencil's two Schur
+#: complements (two, and the solves of size 2nx + nu before them): 0.5 s against 2 s at nx = 400.
+RATIONAL_MIN_NZ = 64
 
 
 def eliminate(A: np.ndarray, B: np.ndarray, r: np.ndarray, nz: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -146,3 +151,23 @@ def _combine(d_f, d_b, n_f: float, n_b: float, A: np.ndarray, B: np.ndarray, nz:
     if not np.isfinite(n_b):
         return f
     return sorted_discrete(np.where(np.abs(f) * n_b >= np.abs(nu) * n_f, f, b))
+
+
+def tau_eigenvalues(continuous: np.ndarray, dt: float, tau: float) -> np.ndarray:
+    """The step eigenvalues of a τ-scheme with τ_λ = τ from the continuous eigenvalues s, by decreasing modulus.
+
+    Notes
+    -----
+    With one τ for the state and the costate the linearised step is z_n − z_{n−1} = Δt K z_{n−τ},
+    z_{n−τ} = τ z_{n−1} + (1 − τ) z_n, the control eliminated as in K (its equation is linear in the
+    τ-point values).  So M = (I − (1 − τ)Δt K)⁻¹ (I + τΔt K) is a rational function of K, and its
+    eigenvalues are μ = (1 + τΔt s)/(1 − (1 − τ)Δt s): infinite at a pole of the step (a zero
+    denominator).  Exact in exact arithmetic; each μ is as accurate as s, absolutely, so a μ near
+    0 (1 + τΔt s ≈ 0) has less relative accuracy than `step_eigenvalues` gives, which the dichotomy
+    counts (|μ| against 1) do not need.
+    """
+    s = np.asarray(continuous, dtype=complex)
+    num, den = 1.0 + tau * dt * s, 1.0 - (1.0 - tau) * dt * s
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mu = np.where(den == 0, complex(np.inf, 0.0), num / np.where(den == 0, 1.0, den))
+    return sorted_discrete(mu)

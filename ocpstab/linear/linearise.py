@@ -21,20 +21,19 @@ analyses built on this module refuse it rather than report numbers made from it.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
-from .._memo import ProblemMemo
-from .._step import TAU_STEP, Step, model_parameters, parameter_vector, step_for
+from .._step import TAU_STEP, Step, parameter_vector, step_for
 from ..errors import InputError
 from ..problem import Problem, check_dt, check_problem
 from ..result import Result
 from ..scheme import RKScheme, Scheme, as_scheme
-from ._pencil import eigvals, eliminate, point_eigenvalues, step_eigenvalues
+from ._build import linearisation as _linearisation
+from ._pencil import RATIONAL_MIN_NZ, eigvals, eliminate, point_eigenvalues, step_eigenvalues, tau_eigenvalues
 from .spectra import sorted_continuous
 
 __all__ = [
@@ -48,44 +47,6 @@ __all__ = [
     "step_eigenvalues",
     "transfer_matrix",
 ]
-
-# ---------------------------------------------------------------------- CasADi builds and their cache
-_BUILT: ProblemMemo[ca.Function] = ProblemMemo(128)
-
-
-def _cached(problem: Problem, key: tuple, build: Callable[[], ca.Function]) -> ca.Function:
-    return _BUILT.get(problem, key, build)[0]
-
-
-def _build_linearisation(problem: Problem, step: Step) -> ca.Function:
-    """``[z_prev; z_next; local; P] -> [vec ∂r/∂z_prev; vec [∂r/∂z_next ∂r/∂local]; r; vec f_x; …; vec Hu_λ]``.
-
-    One input and one flat output (column-major), because CasADi's per-argument call overhead
-    dominates these tiny evaluations.  P as in `ocpstab._step`; the continuous blocks are taken at
-    the step's point (`StepFunctions.point`: the τ-points, or the b-weighted means of the stages).
-    """
-    nx = problem.nx
-    steps = step.functions(problem)
-    n_local = step.indirect_layout(problem, 1).n_local
-    zp, zn, loc = ca.SX.sym("z_prev", 2 * nx), ca.SX.sym("z_next", 2 * nx), ca.SX.sym("local", n_local)
-    P = ca.SX.sym("P", steps.euler_lagrange.size1_in(1))
-    p = model_parameters(problem, P)
-    window = ca.vertcat(zp, loc, zn)
-    r = steps.euler_lagrange(window, P)
-    A = ca.densify(ca.jacobian(r, zp))
-    B = ca.densify(ca.jacobian(r, ca.vertcat(zn, loc)))
-    xs, us, lam = problem.x, problem.u, ca.SX.sym("lam", nx)
-    f, hx, hu, _ = problem.functions["ham"](xs, us, lam, problem.p)
-    blocks = [ca.densify(ca.jacobian(e, v)) for e in (f, hx, hu) for v in (xs, us, lam)]
-    xk, uk, lk = steps.point(window, P)
-    at_point = ca.Function("ham_jacobian", [xs, us, lam, problem.p], blocks)(xk, uk, lk, p)
-    out = ca.vertcat(ca.vec(A), ca.vec(B), r, *[ca.vec(blk) for blk in at_point])
-    return ca.Function("linearisation", [ca.vertcat(zp, zn, loc, P)], [out])
-
-
-def _linearisation(problem: Problem, step: Step = TAU_STEP, N: int | None = None) -> ca.Function:
-    single = _cached(problem, ("linearisation", step.key), lambda: _build_linearisation(problem, step))
-    return single if N is None else _cached(problem, ("linearisation", step.key, N), lambda: single.map(N))
 
 
 @dataclass(frozen=True)
@@ -107,19 +68,17 @@ def _jacobians(
     problem: Problem, zp, zn, local, P: np.ndarray, N: int | None = None, step: Step = TAU_STEP
 ) -> _Jacobians:
     """Evaluate the linearisation at one point (N None, 1-D inputs) or mapped over N steps (columns)."""
+    fun, patterns = _linearisation(problem, step, N)
     if N is None:
-        flat = np.array(_linearisation(problem, step)(np.concatenate([zp, zn, local, P]))).T
+        flat = np.array(fun(np.concatenate([zp, zn, local, P]))).T
     else:
-        arg = np.vstack([zp, zn, local, np.repeat(P[:, None], N, axis=1)])
-        flat = np.array(_linearisation(problem, step, N)(arg)).T
-    nx, nu = problem.nx, problem.nu
-    nz = 2 * nx
-    k = nz + step.indirect_layout(problem, 1).n_local
-    shapes = [(k, nz), (k, k), (k, 1)] + [(rows, cols) for rows in (nx, nx, nu) for cols in (nx, nu, nx)]
+        flat = np.array(fun(np.vstack([zp, zn, local, np.repeat(P[:, None], N, axis=1)]))).T
     out, start = [], 0
-    for rows, cols in shapes:
-        stop = start + rows * cols
-        out.append(flat[:, start:stop].reshape(-1, cols, rows).transpose(0, 2, 1))
+    for rows, cols, row, col in patterns:  # the structural nonzeros into dense matrices (zeros elsewhere)
+        stop = start + row.size
+        dense = np.zeros((flat.shape[0], rows, cols))
+        dense[:, row, col] = flat[:, start:stop]
+        out.append(dense)
         start = stop
     return _Jacobians(out[0], out[1], out[2][:, :, 0], out[3:], ~np.all(np.isfinite(flat), axis=1))
 
@@ -189,20 +148,47 @@ class Linearisation:
 
 
 def _linearisation_of(
-    jac: _Jacobians, nz: int, z: np.ndarray | None = None, active: np.ndarray | None = None
+    jac: _Jacobians,
+    nz: int,
+    z: np.ndarray | None = None,
+    active: np.ndarray | None = None,
+    rational: tuple[float, float] | None = None,
 ) -> Linearisation:
     """M, m, K and both spectra from the Jacobians; m from the residual, or from the trajectory z when given.
 
-    `active` (K, nu): the controls held at a bound on each step (see `_continuous`).
+    `active` (K, nu): the controls held at a bound on each step (see `_continuous`).  `rational`
+    (Δt, τ) of a τ-scheme with τ_λ = τ: the step eigenvalues from the continuous ones
+    (`tau_eigenvalues`) wherever K is finite.
     """
     # at extreme inputs the products overflow: the infinities are masked as non-finite rows, not warned about
     with np.errstate(over="ignore", invalid="ignore"):
         M, c, singular = eliminate(jac.A, jac.B, jac.r if z is None else np.zeros_like(jac.r), nz)
         affine = c if z is None else z[1:] - np.einsum("nij,nj->ni", M, z[:-1])
         K = _continuous(jac.blocks, active)
-        cont = np.array([sorted_continuous(row) for row in eigvals(K)])
-        eig = step_eigenvalues(jac.A, jac.B, nz)
+        raw = eigvals(K)
+        cont = np.array([sorted_continuous(row) for row in raw])
+        if rational is not None and np.all(np.isfinite(K)) and not np.any(jac.nonfinite()):
+            eig = np.array([tau_eigenvalues(row, *rational) for row in raw])
+        else:
+            eig = step_eigenvalues(jac.A, jac.B, nz)
     return Linearisation(M, affine, singular, K, eig, cont, jac.nonfinite())
+
+
+def _rational(
+    problem: Problem, dt: float, scheme: Scheme | RKScheme, values: Mapping[str, float]
+) -> tuple[float, float] | None:
+    """(Δt, τ) where the step eigenvalues at the zero point come from K's (`tau_eigenvalues`), else None.
+
+    A τ-scheme with τ_λ = τ, a step of at least `RATIONAL_MIN_NZ` (below it the pencil is as cheap
+    and accurate at both ends), and zero strictly inside any control bounds (a free point).
+    """
+    if scheme.kind != "tau" or scheme.is_partitioned or 2 * problem.nx < RATIONAL_MIN_NZ:
+        return None
+    if problem.has_bounds:
+        lb, ub = problem.control_bounds(values)
+        if not (np.all(lb < 0) and np.all(ub > 0)):
+            return None
+    return float(dt), float(scheme.tau)
 
 
 def _zero_point(problem: Problem, dt: float, scheme: Scheme | RKScheme, values: Mapping[str, float]) -> _Jacobians:
@@ -217,7 +203,8 @@ def linearise_point(
     problem: Problem, dt: float, scheme: Scheme | RKScheme, values: Mapping[str, float]
 ) -> Linearisation:
     """The linearisation of a linear-quadratic problem at one parameter point (K = 1; inputs not validated)."""
-    return _linearisation_of(_zero_point(problem, dt, scheme, values), 2 * problem.nx)
+    jac = _zero_point(problem, dt, scheme, values)
+    return _linearisation_of(jac, 2 * problem.nx, rational=_rational(problem, dt, scheme, values))
 
 
 def point_spectra(
@@ -226,7 +213,8 @@ def point_spectra(
     """Step and continuous eigenvalues at one point, sorted: the lean form of `linearise_point`.
 
     The same numbers as ``linearise_point`` (the same solves, one step unbatched), for the check
-    made on every solve; None when the model is not finite at the point or H_uu is singular.
+    made on every solve; None when the model is not finite at the point or H_uu is singular.  A
+    large τ-scheme step with τ_λ = τ takes its step eigenvalues from K's (`tau_eigenvalues`).
     """
     nz = 2 * problem.nx
     jac = _zero_point(problem, dt, scheme, values)
@@ -236,7 +224,11 @@ def point_spectra(
         K = _continuous(jac.blocks)[0]
         if not np.all(np.isfinite(K)):
             return None
-        return point_eigenvalues(jac.A[0], jac.B[0], nz), sorted_continuous(np.linalg.eigvals(K))
+        continuous = np.linalg.eigvals(K)
+        rational = _rational(problem, dt, scheme, values)
+        if rational is not None:  # from K's eigenvalues: one eigenvalue problem instead of three
+            return tau_eigenvalues(continuous, *rational), sorted_continuous(continuous)
+        return point_eigenvalues(jac.A[0], jac.B[0], nz), sorted_continuous(continuous)
 
 
 def check_result(problem: Problem, result: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
