@@ -5,28 +5,23 @@ subprocess (peak memory = the child's ``ru_maxrss``; limits: address space 8 GiB
 OpenBLAS/OpenMP pinned to one thread: on a loaded 2-core machine a threaded 200 × 200 ``eigvals`` took
 1.35 s instead of 0.03 s):
 
-- ``indirect``: ``ocpstab.solve_indirect`` as shipped (Newton, csparse LU on the interleaved unknowns);
+- ``indirect``: ``ocpstab.solve_indirect`` as shipped (Newton, csparse LU; each step's rows ordered like
+  its unknowns, (adjoint, control, state); the unknowns and equations permuted by AMD, ``ordering="auto"``;
+  one Newton step accepted by the residual check on this linear-quadratic problem);
+- ``indirect_natural``: the same in the natural (interleaved, banded) order, ``ordering="natural"``;
 - ``indirect_qr``: the same with ``solver_options={"linear_solver": "qr"}`` (CasADi's sparse QR, which
   orders its columns for fill);
 - ``spsolve:ORDER``: ``scipy.sparse.linalg.spsolve`` of the same assembled linear system (the rootfinder's
   Jacobian at the start point, from ``ocpstab.methods.indirect._residual_and_jacobian``) with
   ``permc_spec=ORDER``; the best ordering is the floor;
-- ``csparse_rows_amd``: what a core change would give: the rows of each step reordered from
-  (adjoint, state, control) to (adjoint, control, state) so that the diagonal is free of structural
-  zeros, then one symmetric AMD permutation (``casadi.Sparsity.amd`` of J + Jᵀ) and CasADi's csparse LU
-  (one factorisation and solve, through ``casadi.Linsol``);
-- ``splu_rows_amd``: SuperLU (scipy) on that same permuted system without its own column ordering: the
-  quality of the AMD ordering apart from the LU kernel;
-- ``mumps_rows``: CasADi's MUMPS on the row-reordered system (MUMPS orders it itself);
-- ``indirect_rows:LINSOL``, ``indirect_rows_amd:LINSOL``: the proposed core change end to end: ocpstab's own
-  residual and Jacobian Functions with the rows of each step reordered (and, ``_amd``, the unknowns and the
-  equations permuted by AMD) in the same Newton rootfinder, with the linear solver LINSOL (``csparse``,
-  ``mumps``); build and solve seconds as in ``Result.build_s`` / ``solve_s``;
-- ``sprank``: the structural-rank check that ``casadi.rootfinder`` makes when it is built (most of the
-  indirect build at nx = 400), on the shipped rows and on the reordered ones;
+- ``sprank``: the structural-rank check that ``casadi.rootfinder`` makes when it is built, on the shipped
+  rows (it took 9.3 s at nx = 400 on the earlier (adjoint, state, control) rows, 0.28 s on these);
 - ``direct``: ``ocpstab.solve_direct`` as shipped (Ipopt, MUMPS);
 - ``nlpsol``: the same NLP written by hand in SX (vectorised, unknowns interleaved per step, the same
-  Ipopt options), ``casadi.nlpsol`` as it is.
+  Ipopt options), ``casadi.nlpsol`` as it is;
+- ``stability``: ``ocpstab.stability.analyse`` at the point (the 2nx × 2nx transfer matrix, K and both
+  spectra; first call, its build included) and the dichotomy check every solve makes
+  (``ocpstab.linear.dichotomy.lq_dichotomy``, second call).
 
 Before a case runs, its time and memory are extrapolated (a power law in nx, fitted on the smaller sizes
 of the same kind, and linear in N); a case estimated above the limits is skipped and reported as such.
@@ -53,20 +48,16 @@ TIME_LIMIT = 300.0
 ALPHA = 1e-2
 KINDS = (
     "indirect",
+    "indirect_natural",
     "indirect_qr",
     "spsolve:MMD_ATA",
     "spsolve:COLAMD",
     "spsolve:MMD_AT_PLUS_A",
     "spsolve:NATURAL",
-    "csparse_rows_amd",
-    "splu_rows_amd",
-    "mumps_rows",
-    "indirect_rows:csparse",
-    "indirect_rows_amd:csparse",
-    "indirect_rows:mumps",
     "direct",
     "nlpsol",
     "sprank",
+    "stability",
 )
 PLANS = {
     "growth": [(nx, 400) for nx in (50, 100, 200, 400)],
@@ -99,82 +90,6 @@ def _assembled(nx: int, N: int):
     colind, row = J.sparsity().get_ccs()
     A = sp.csc_matrix((np.array(J.nonzeros()), np.array(row), np.array(colind)), shape=J.shape)
     return A, -np.asarray(g).ravel(), time.perf_counter() - begin
-
-
-def _steps_rows_reordered(A, b, nx: int, N: int):
-    """The rows of every step reordered from (adjoint, state, control) to (adjoint, control, state).
-
-    With the unknowns interleaved as [x_0, λ_0, u_1, x_1, λ_1, …] this puts the control equation
-    (α h u + λ = 0) on u's column and the state equation on x's: the diagonal is free of structural
-    zeros (it is not in the shipped order, where the control rows meet the x columns).
-    """
-    import numpy as np
-
-    rows = np.arange(A.shape[0])
-    for k in range(N):
-        s = nx + 3 * nx * k
-        rows[s + nx : s + 2 * nx], rows[s + 2 * nx : s + 3 * nx] = (
-            np.arange(s + 2 * nx, s + 3 * nx),
-            np.arange(s + nx, s + 2 * nx),
-        )
-    A = A[rows].tocsc()
-    A.sort_indices()
-    return A, b[rows]
-
-
-def _reordered_rootfinder(nx: int, N: int, amd: bool, linsol: str) -> dict:
-    """The proposed core change, end to end: ocpstab's residual and Jacobian with the rows of each step
-    reordered (and, with `amd`, the unknowns and equations permuted by AMD), in the same Newton rootfinder."""
-    import casadi as ca
-    import numpy as np
-    import scipy.sparse as sp
-
-    from ocpstab._step import Layout, parameter_vector
-    from ocpstab.methods._rootfinders import make_rootfinder
-    from ocpstab.methods.indirect import _residual_and_jacobian
-    from ocpstab.models import load_model
-    from ocpstab.scheme import MP
-
-    problem = load_model(f"heat:nx={nx}")
-    layout = Layout(2 * nx, nx, N)
-    n = layout.size
-    begin = time.perf_counter()
-    G, jac = _residual_and_jacobian(problem, layout)[:2]
-    pattern = jac.sparsity_out(0)
-    colind, row = pattern.get_ccs()
-    A = sp.csc_matrix((np.ones(len(row)), np.array(row), np.array(colind)), shape=(n, n))
-    A, rows = _steps_rows_reordered(A, np.arange(n, dtype=float), nx, N)
-    rows = rows.astype(np.int64)
-    perm = np.arange(n)
-    if amd:
-        sym = ca.Sparsity(n, n, A.indptr.tolist(), A.indices.tolist())
-        perm = np.asarray((sym + sym.T).amd())
-    inverse = np.empty(n, dtype=np.int64)
-    inverse[perm] = np.arange(n)
-    w, P = ca.MX.sym("w", n), ca.MX.sym("P", G.size1_in(1))
-    x = w[inverse.tolist()]  # the shipped unknowns from the permuted ones
-    order = rows[perm].tolist()
-    J, g = jac(x, P)
-    Gp = ca.Function("G", [w, P], [G(x, P)[order]])
-    Jp = ca.Function("J", [w, P], [J[order, perm.tolist()], g[order]])
-    options = {"max_iter": 5, "line_search": False, "linear_solver": linsol}
-    rf = make_rootfinder("newton", Gp, options, jacobian=Jp)
-    build = time.perf_counter() - begin
-    Pv = parameter_vector(problem, 1.0 / N, MP, problem.values({"alpha": ALPHA}))
-    begin = time.perf_counter()
-    wp = np.asarray(rf(np.zeros(n), Pv)).ravel()
-    solve = time.perf_counter() - begin
-    stats = rf.stats()
-    w_shipped = wp[inverse]
-    residual = float(np.max(np.abs(np.asarray(G(w_shipped, Pv)).ravel())))
-    return {
-        "build_s": build,
-        "solve_s": solve,
-        "iterations": stats.get("iter_count"),
-        "status": "success" if stats.get("success") and residual <= 1e-8 * max(1, np.abs(wp).max()) else "failed",
-        "residual": residual,
-        "unknowns": n,
-    }
 
 
 def _hand_nlpsol(nx: int, N: int):
@@ -214,14 +129,18 @@ def run_case(kind: str, nx: int, N: int) -> dict:
     out: dict = {"kind": kind, "nx": nx, "N": N}
     base = _rss_mb()
     dt = 1.0 / N
-    if kind in ("indirect", "indirect_qr", "direct"):
+    if kind in ("indirect", "indirect_natural", "indirect_qr", "direct"):
+        from ocpstab.methods import Indirect
+
         problem = load_model(f"heat:nx={nx}")
         begin = time.perf_counter()
         if kind == "direct":
             r = ocpstab.solve_direct(problem, dt, "MP", {"alpha": ALPHA})
         else:
             options = {"linear_solver": "qr"} if kind == "indirect_qr" else None
-            r = ocpstab.solve_indirect(problem, dt, "MP", {"alpha": ALPHA}, solver_options=options)
+            ordering = "natural" if kind == "indirect_natural" else "auto"
+            method = Indirect(solver_options=options, ordering=ordering)
+            r = ocpstab.solve(problem, dt, "MP", {"alpha": ALPHA}, method=method)
         out.update(
             total_s=time.perf_counter() - begin,
             build_s=r.build_s,
@@ -239,48 +158,27 @@ def run_case(kind: str, nx: int, N: int) -> dict:
         x = spla.spsolve(A, b, permc_spec=kind.split(":", 1)[1])
         out.update(assemble_s=assemble, solve_s=time.perf_counter() - begin, unknowns=A.shape[0], nnz=A.nnz)
         out["residual"] = float(np.max(np.abs(A @ x - b)))
-    elif kind in ("csparse_rows_amd", "splu_rows_amd", "mumps_rows"):
-        import casadi as ca
-
-        A, b, assemble = _assembled(nx, N)
-        A, b = _steps_rows_reordered(A, b, nx, N)
-        begin = time.perf_counter()
-        perm = np.arange(A.shape[0])
-        if kind != "mumps_rows":
-            pattern = ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist())
-            perm = np.asarray((pattern + pattern.T).amd())
-        M = A[perm][:, perm].tocsc()
-        M.sort_indices()
-        out.update(assemble_s=assemble, ordering_s=time.perf_counter() - begin)
-        begin = time.perf_counter()
-        if kind == "splu_rows_amd":
-            import scipy.sparse.linalg as spla
-
-            lu = spla.splu(M, permc_spec="NATURAL", diag_pivot_thresh=1e-8)
-            y = lu.solve(b[perm])
-            out["factor_nnz"] = int(lu.L.nnz + lu.U.nnz)
-        else:
-            spM = ca.Sparsity(M.shape[0], M.shape[1], M.indptr.tolist(), M.indices.tolist())
-            linsol = ca.Linsol("lu", "csparse" if kind == "csparse_rows_amd" else "mumps", spM)
-            # symbolic and numeric factorisation and the solve, in one call
-            y = np.asarray(linsol.solve(ca.DM(spM, M.data), ca.DM(b[perm]))).ravel()
-        out["solve_s"] = time.perf_counter() - begin
-        x = np.empty_like(y)
-        x[perm] = y
-        out.update(unknowns=A.shape[0], nnz=A.nnz, residual=float(np.max(np.abs(A @ x - b))))
-    elif kind.startswith(("indirect_rows:", "indirect_rows_amd:")):
-        out.update(_reordered_rootfinder(nx, N, amd=kind.startswith("indirect_rows_amd:"), linsol=kind.split(":")[1]))
     elif kind == "sprank":  # the structural-rank check casadi.rootfinder makes when it is built
         import casadi as ca
 
         A, b, assemble = _assembled(nx, N)
-        for name, M in (("shipped", A), ("rows", _steps_rows_reordered(A, b, nx, N)[0])):
-            pattern = ca.Sparsity(M.shape[0], M.shape[1], M.indptr.tolist(), M.indices.tolist())
-            begin = time.perf_counter()
-            rank = ca.sprank(pattern)
-            out[f"sprank_{name}_s"] = time.perf_counter() - begin
-            assert rank == M.shape[0]
+        pattern = ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist())
+        begin = time.perf_counter()
+        rank = ca.sprank(pattern)
+        out["sprank_shipped_s"] = time.perf_counter() - begin
+        assert rank == A.shape[0]
         out.update(assemble_s=assemble, unknowns=A.shape[0])
+    elif kind == "stability":
+        from ocpstab.linear.dichotomy import lq_dichotomy
+
+        problem = load_model(f"heat:nx={nx}")
+        begin = time.perf_counter()
+        report = ocpstab.stability.analyse(problem, dt, "MP", {"alpha": ALPHA})
+        out["analyse_s"] = time.perf_counter() - begin
+        begin = time.perf_counter()
+        counts = lq_dichotomy(problem, dt, ocpstab.MP, problem.values({"alpha": ALPHA}))
+        out["dichotomy_s"] = time.perf_counter() - begin
+        out.update(preserved=bool(report.dichotomy_preserved), counts=[int(counts[0]), int(counts[1])])
     elif kind == "nlpsol":
         begin = time.perf_counter()
         solver = _hand_nlpsol(nx, N)
@@ -393,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
     print("\nlog-log slopes in nx (N = 400):")
     for kind in kinds:
         rows = [r for r in done if r["kind"] == kind and r["N"] == 400 and "stopped" not in r and _ok(r)]
-        slopes = {key: slope(rows, key) for key in ("build_s", "solve_s", "peak_rss_mb")}
+        slopes = {key: slope(rows, key) for key in ("build_s", "solve_s", "peak_rss_mb", "analyse_s")}
         parts = [f"{key} {s:.2f}" for key, s in slopes.items() if s is not None]
         if parts:
             print(f"  {kind:<22} " + ", ".join(parts) + f" (nx {rows[0]['nx']} → {rows[-1]['nx']})")
@@ -417,8 +315,9 @@ def _line(r: dict) -> str:
         ("peak_rss_mb", "peak {:.0f} MB"),
         ("status", "{}"),
         ("residual", "res {:.1e}"),
-        ("sprank_shipped_s", "sprank shipped rows {:.2f} s"),
-        ("sprank_rows_s", "reordered rows {:.2f} s"),
+        ("sprank_shipped_s", "sprank {:.2f} s"),
+        ("analyse_s", "analyse {:.2f} s"),
+        ("dichotomy_s", "dichotomy check {:.2f} s"),
     ]
     return head + " " + ", ".join(fmt.format(r[k]) for k, fmt in fields if r.get(k) is not None)
 

@@ -17,11 +17,18 @@ Status cascade (the first that applies):
    ``dichotomy_unknown``: the solver converged but the linearisation is not finite, so that
    cannot be judged;
 5. ``success``.
+
+Size cap.  Before anything is built, the solve's peak memory is estimated from its size
+(`memory_estimate`); a solve estimated above the cap (`memory_cap`: 4 GiB, or the environment
+variable ``OCPSTAB_MEMORY_CAP``) is refused with an `InputError` naming the size, the estimate and
+the cap, rather than run until the operating system kills it.  See docs/guide/scale.md.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import re
 from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
@@ -39,7 +46,10 @@ from .result import Result, Status
 from .scheme import MP, RKScheme, Scheme, as_scheme
 
 __all__ = [
+    "MEMORY_CAP",
     "active_set",
+    "memory_cap",
+    "memory_estimate",
     "solve",
     "solve_direct",
     "solve_indirect",
@@ -105,6 +115,7 @@ def solve(
     P = parameter_vector(problem, dt, scheme, values)
     t_u = scheme.control_times(np.linspace(0.0, N * dt, N + 1), dt)
     start = _start(problem, N, P, guess, bounds, t_u)
+    check_memory(problem, m, N, scheme)
     tr, build_s = cached_transcription(m, problem, N, step_for(scheme))
     outcome = m.run(tr, P, start, scheme)
     result = _result(problem, m, scheme, values, dt, N, build_s, outcome, bounds)
@@ -127,6 +138,100 @@ def transcribe(
     m = method_for(method)
     step = TAU_STEP if scheme is None else step_for(m.check_scheme(as_scheme(scheme)))
     return cached_transcription(m, problem, int(N), step)[0]
+
+
+# ---------------------------------------------------------------------- the size cap
+#: Default cap on a solve's estimated peak memory, in bytes (4 GiB); ``OCPSTAB_MEMORY_CAP`` overrides it.
+MEMORY_CAP = 4 << 30
+
+#: Bytes per unknown of a transcription apart from its factorisation (CasADi graphs, work vectors, the
+#: result), measured on the jellyfish at N = 1e5: 460 (indirect), 1,000 (direct).
+_BASE_PER_UNKNOWN = {"indirect": 600.0, "direct": 1000.0}
+#: Bytes per unknown of the factorisations on sparse steps of `_FACTOR_FULL` unknowns or more, measured on the
+#: heat model (MP, N = 400, nx = 50 to 400; benchmarks/bench_heat.py): the indirect csparse LU in AMD
+#: order 2.1–2.5 kB, Ipopt's MUMPS 2.4–2.6 kB; a smaller step fills in proportion (little on the jellyfish).
+_FACTOR_PER_UNKNOWN = {"indirect": 2500.0, "direct": 3000.0}
+_FACTOR_FULL = 64
+#: Bytes per step and squared unknown per step of the indirect LU in the natural (banded) order: its
+#: band fills, 13.3 n_step² bytes per step on the heat model (120 · nx² · N).
+_BAND_BYTES = 16.0
+
+_SIZE = re.compile(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*([kKmMgGtT]?)i?[bB]?\s*")
+
+
+def memory_cap() -> float:
+    """The cap on a solve's estimated memory, in bytes: ``OCPSTAB_MEMORY_CAP`` or `MEMORY_CAP`.
+
+    The variable takes a size such as ``8G``, ``500M``, ``16GiB`` or a number of bytes (binary
+    multiples), or ``none`` for no cap.
+    """
+    text = os.environ.get("OCPSTAB_MEMORY_CAP")
+    if text is None or not text.strip():
+        return float(MEMORY_CAP)
+    if text.strip().lower() in ("none", "off", "inf"):
+        return math.inf
+    hit = _SIZE.fullmatch(text)
+    if hit is None or float(hit.group(1)) <= 0:
+        raise InputError(
+            f"environment variable OCPSTAB_MEMORY_CAP must be a positive size such as 8G, 500M or 16GiB, or none, "
+            f"got {text!r}"
+        )
+    return float(hit.group(1)) * 1024.0 ** " KMGT".index(hit.group(2).upper() or " ")
+
+
+def memory_estimate(problem: Problem, method: Method, N: int, scheme: Scheme | RKScheme = MP) -> float | None:
+    """The estimated peak memory of a solve of `problem` at N steps by `method`, in bytes (None: no estimate).
+
+    Notes
+    -----
+    The built-in methods only, from the transcription's size: n unknowns, n_step per step.  Indirect:
+    600 B · n, and for the LU 2.5 kB · n · min(1, n_step/64) in the AMD order (``ordering``
+    ``"auto"`` from 24 unknowns per step, or ``"amd"``) or 16 B · N · n_step² in the natural, banded
+    one.  Direct: (1 kB + 3 kB · min(1, n_step/64)) · n.  The constants are measured on the
+    jellyfish (N = 1e5) and the heat model (nx = 50 to 400, benchmarks/bench_heat.py), whose steps
+    are sparse; a model whose step Jacobians are dense fills more in the AMD order, up to the band.
+    """
+    from .methods._rootfinders import uses_amd
+
+    step = step_for(scheme)
+    if isinstance(method, Indirect):
+        layout = step.indirect_layout(problem, N)
+        n = float(layout.size)
+        if uses_amd(method.ordering, layout.n_block, method.solver, method.solver_options or {}):
+            factor = _FACTOR_PER_UNKNOWN["indirect"] * n * min(1.0, layout.n_block / _FACTOR_FULL)
+        else:
+            factor = _BAND_BYTES * N * float(layout.n_block) ** 2
+        return _BASE_PER_UNKNOWN["indirect"] * n + factor
+    if isinstance(method, Direct):
+        layout = step.direct_layout(problem, N)
+        n = float(layout.size)
+        fill = _FACTOR_PER_UNKNOWN["direct"] * min(1.0, layout.n_block / _FACTOR_FULL)
+        return (_BASE_PER_UNKNOWN["direct"] + fill) * n
+    return None
+
+
+def _gb(b: float) -> str:
+    return f"{b / 2**30:.3g} GB"
+
+
+def check_memory(problem: Problem, method: Method, N: int, scheme: Scheme | RKScheme) -> None:
+    """Refuse, with an `InputError`, a solve whose `memory_estimate` is above `memory_cap`."""
+    estimate, cap = memory_estimate(problem, method, N, scheme), memory_cap()
+    if estimate is None or estimate <= cap:
+        return
+    advice = "take fewer steps (a larger dt) or a smaller model"
+    if isinstance(method, Indirect) and method.ordering == "natural":
+        advice = "use ordering='auto' (the AMD order), " + advice
+    other = Direct() if isinstance(method, Indirect) else Indirect()
+    other_estimate = memory_estimate(problem, other, N, scheme)
+    if other_estimate is not None and other_estimate <= cap:
+        advice += f", or the {other.name} method (estimated {_gb(other_estimate)})"
+    raise InputError(
+        f"the {method.name} solve of model '{problem.name}' at N = {N} steps ({problem.nx} states, "
+        f"{problem.nu} controls) is estimated to need {_gb(estimate)} of memory, above the cap of {_gb(cap)}: "
+        f"{advice}; or raise the cap with the environment variable OCPSTAB_MEMORY_CAP (for example "
+        f"OCPSTAB_MEMORY_CAP=16G, or none), if the machine has the memory"
+    )
 
 
 # ---------------------------------------------------------------------- the guess
