@@ -68,6 +68,7 @@ nav:
       - Indirect versus direct: guide/comparison.md
       - Control bounds: guide/bounds.md
       - Sweeps and Dask: guide/sweeps.md
+      - Large models and the size cap: guide/scale.md
       - Examples: guide/examples.md
   - Command line: cli.md
   - API reference:
