@@ -733,7 +733,8 @@ def test_a_residual_above_the_rootfinders_target_but_within_tol_is_a_success():
     r = solve_indirect(_jelly(), dt, MP, {"vt": vt, "alpha": alpha})
     assert r.residual > 1e-10  # the regime: above the rootfinder's own target
     assert r.success and r.status.value == "success", r.message
-    assert r.stats["solver_status"] == "max_iteration_reached" and "within tolerance" in r.message
+    assert r.stats["solver_status"] == "max_iteration_reached"
+    assert "solved (1 Newton step on the linear equations, residual" in r.message, r.message
     size = max(np.abs(a).max() for a in (r.x, r.lam, r.u))  # ‖w‖∞ of the unknowns (x, λ, u)
     assert r.residual <= r.stats["residual_tolerance"] == pytest.approx(1e-8 * size, rel=1e-12)
     # the point is the discrete solution: the paper's equations by hand, and the direct KKT system

@@ -161,7 +161,7 @@ def test_a_linear_quadratic_solve_takes_one_newton_step_checked_by_the_residual(
     r = ocpstab.solve_indirect(load_model("heat:nx=30"), 1 / 100, MP, ALPHA)
     assert r.success and r.iterations == 1
     assert r.residual <= r.stats["residual_tolerance"]
-    assert "1 Newton step(s) on the linear equations" in r.message
+    assert "solved (1 Newton step on the linear equations" in r.message, r.message
 
 
 # ---------------------------------------------------------------------- the stability check

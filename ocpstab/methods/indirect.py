@@ -169,7 +169,8 @@ class _Attempt:
     iterations: int | None
     residual: float
     seconds: float
-    note: str = ""
+    #: What the message says of the solver: its own status, or "solved" where the check above it decided.
+    outcome: str = ""
 
 
 def _residual_limit(w: np.ndarray, tol: float) -> float:
@@ -316,18 +317,18 @@ class Indirect(Method):
             iters = None if iters is None or more is None else iters + more
             res, calls = _residual(tr, w, P), calls + 1
         seconds = time.perf_counter() - begin
-        limit, note = _residual_limit(w, self.tol), ""
+        limit = _residual_limit(w, self.tol)
         if not ok and res <= limit:
             # stopped short of its own, tighter target (at the round-off floor of a large system, or after the
             # one Newton step that solves linear equations): the point solves the equations to the one
             # criterion, checked above
-            why = (
-                f"{calls} Newton step(s) on the linear equations"
-                if tr.newton_calls > 1
-                else "its own target was tighter"
-            )
-            ok, note = True, f" at a residual within tolerance ({res:.3e} <= {limit:.3e}; {why})"
-        return _Attempt(w, ok, msg, iters, res, seconds, note)
+            if tr.newton_calls > 1:  # linear equations: one Newton step is the solve, checked here
+                steps = "1 Newton step" if calls == 1 else f"{calls} Newton steps"
+                note = f"solved ({steps} on the linear equations, residual {res:.3e} <= {limit:.3e})"
+            else:
+                note = f"{msg} at a residual within tolerance ({res:.3e} <= {limit:.3e}; its own target was tighter)"
+            return _Attempt(w, True, msg, iters, res, seconds, note)
+        return _Attempt(w, ok, msg, iters, res, seconds, msg)
 
     def _accepted(self, a: _Attempt) -> bool:
         return a.solver_ok and math.isfinite(a.residual) and a.residual <= _residual_limit(a.w, self.tol)
@@ -391,7 +392,7 @@ class Indirect(Method):
             multipliers=None,
             cost=float(tr.cost(final.w, P)) if finite else math.nan,
             solver_ok=final.solver_ok,
-            solver_message=f"{tr.solver}: {final.solver_message}{final.note}",
+            solver_message=f"{tr.solver}: {final.outcome or final.solver_message}",
             iterations=None if any(c is None for c in counts) else sum(counts),
             residual=final.residual,
             residual_limit=_residual_limit(final.w, self.tol),

@@ -57,11 +57,9 @@ __all__ = [
 DEFAULT_NX = 50
 
 #: Largest nx accepted.  Memory of one solve, measured (benchmarks/bench_heat.py; MP, peak resident
-#: memory): the indirect method's sparse LU (csparse, natural order of the unknowns interleaved per step)
-#: fills the band of width ~3 nx, about 120 · nx² · N bytes (1.4 GB at nx = 100, N = 1000; 3.2 GB and
-#: 167 s at nx = 500, N = 100; it fails under an 8 GiB cap at nx = 400, N = 400); the direct method
-#: needs about 8 kB · nx · N (1.3 GB at nx = 400, N = 400; 1.1 GB at nx = 500, N = 100).  At nx = 500
-#: the indirect method still fits 8 GB up to N ≈ 250 steps.
+#: memory): the indirect method (csparse LU in AMD order) 0.71 GB at nx = 100, N = 1000 and 1.19 GB at
+#: nx = 400, N = 400; the direct method 0.50 GB and 0.88 GB.  Larger solves are refused up front by the
+#: memory estimate of `ocpstab.pipeline` (its cap, 4 GiB by default, is OCPSTAB_MEMORY_CAP; docs/guide/scale.md).
 MAX_NX = 500
 
 
