@@ -47,6 +47,16 @@ class Plan:
         The grid of the phase diagram with a control bound.
     jobs : int or None
         Default worker processes for the sweep (None: the CPU count).
+    rk_order_levels : int
+        Step sizes (each half the previous) of each Runge–Kutta preset's order regression.
+    rk_onset_alpha : (float, float)
+        The α range of the Runge–Kutta onsets (Δt = 0.1).
+    rk_onset_rtol : float
+        Relative width to which those onsets are bisected.
+    rk_phase_alpha, rk_phase_dt : (lo, hi, n)
+        The jellyfish's grid of the Runge–Kutta phase panels.
+    rk_pendulum_alpha, rk_pendulum_dt : (lo, hi, n)
+        The pendulum's grid of the Runge–Kutta phase panels.
     """
 
     name: str = "full"
@@ -68,6 +78,13 @@ class Plan:
     bounds_phase_alpha: tuple[float, float, int] = (1e-5, 1.0, 10)
     bounds_phase_dt: tuple[float, float, int] = (0.04, 0.5, 6)
     jobs: int | None = None
+    rk_order_levels: int = 3
+    rk_onset_alpha: tuple[float, float] = (1e-6, 0.1)
+    rk_onset_rtol: float = 1e-3
+    rk_phase_alpha: tuple[float, float, int] = (1e-5, 1.0, 8)
+    rk_phase_dt: tuple[float, float, int] = (0.04, 0.5, 4)
+    rk_pendulum_alpha: tuple[float, float, int] = (1e-4, 1e-1, 4)
+    rk_pendulum_dt: tuple[float, float, int] = (0.1, 0.2, 2)
 
     @property
     def quick(self) -> bool:
@@ -98,5 +115,12 @@ QUICK = Plan(
     bounds_phase_alpha=(1e-5, 1.0, 5),
     bounds_phase_dt=(0.04, 0.5, 3),
     jobs=1,
+    rk_order_levels=2,
+    rk_onset_alpha=(1e-4, 0.1),
+    rk_onset_rtol=2e-2,
+    rk_phase_alpha=(1e-5, 1.0, 3),
+    rk_phase_dt=(0.1, 0.5, 2),
+    rk_pendulum_alpha=(1e-2, 1e-1, 2),
+    rk_pendulum_dt=(0.2, 0.4, 2),
 )
 """The same stages and files on coarse grids, in a few seconds (``ocpstab reproduce --quick``)."""

@@ -63,6 +63,7 @@ def report(
     plan: Plan = FULL,
     run_id: str | None = None,
     bounds: dict[str, Any] | None = None,
+    runge_kutta: dict[str, Any] | None = None,
 ) -> str:
     """The text of REPORT.md from the results of each stage.
 
@@ -82,6 +83,8 @@ def report(
         The run's id, as in MANIFEST.json.
     bounds : dict, optional
         What `ocpstab.paper.bounds.bounds_study` returns (the control-bounds section).
+    runge_kutta : dict, optional
+        What `ocpstab.paper.rk.rk_study` returns (the Runge–Kutta section).
     """
     dt = PAPER_DT
     th_mp, th_ie = alpha_threshold(0.5, dt), alpha_threshold(0.0, dt)
@@ -229,6 +232,7 @@ def report(
         "  see docs/models/pendulum.md for the model as implemented.",
         "",
         *(["### 6. Control bounds", "", *bounds["report"], ""] if bounds else []),
+        *(["### 7. Runge–Kutta and collocation schemes", "", *runge_kutta["report"], ""] if runge_kutta else []),
         "## Run",
         "",
         "| stage | seconds |",
