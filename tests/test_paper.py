@@ -31,6 +31,7 @@ PAPER = ROOT / "ocpstab" / "paper"
 FILES = sorted(
     [f"{stem}.{ext}" for stem in STEMS[:6] for ext in ("png", "pdf", "json")]
     + ["fig5_phase_bounded.png", "fig5_phase_bounded.pdf", "fig3_phase.csv", "REPORT.md"]
+    + ["rk_phase.png", "rk_phase.pdf", "rk_phase.json"]
 )
 
 
@@ -83,6 +84,7 @@ ALLOWED = {
     "ocpstab.oscillation",
     "ocpstab.onset",
     "ocpstab.models.jellyfish_bounded",
+    "ocpstab.tableau",
 }
 
 
@@ -164,6 +166,42 @@ def test_quick_report_states_its_grids_and_numbers_near_the_closed_form(quick):
     assert observed == pytest.approx(h**2 / (1 - h**2), rel=0.03)
     orders = {ln.split("|")[1].strip(): float(ln.split("|")[2]) for ln in text.splitlines() if "| direct MP |" in ln}
     assert orders["direct MP"] == pytest.approx(2.0, abs=0.1)
+
+
+def test_quick_report_lays_every_runge_kutta_preset_beside_its_theory(quick):
+    from ocpstab.tableau import PRESETS, alpha_threshold, dichotomy_loss_intervals, direct_alpha_threshold
+
+    folder, _, _ = quick
+    text = (folder / "REPORT.md").read_text()
+    section = text[text.index("### 7. Runge–Kutta and collocation schemes") : text.index("## Run")]
+    table = section[section.index("| scheme | s | order |") :].split("\n\n")[0].splitlines()[2:]
+    rows = {ln.split("|")[1].strip(): [c.strip() for c in ln.split("|")[2:-1]] for ln in table}
+    assert len(rows) == len(PRESETS)
+    for name, tableau in PRESETS.items():
+        cells = rows[name]  # s, order, slopes, onset γΔt, α_th indirect, observed, α_th direct, observed, lost, checked
+        assert cells[0] == str(tableau.stages) and cells[1] == str(tableau.order)
+        assert abs(float(cells[2]) - tableau.order) < 0.35 and abs(float(cells[3]) - tableau.order) < 0.35, cells
+        for theory, observed, th in (
+            (cells[5], cells[6], alpha_threshold(tableau, 0.1)),
+            (cells[7], cells[8], direct_alpha_threshold(tableau, 0.1)),
+        ):
+            if th == 0.0:
+                assert theory == "none" and observed == "none", (name, cells)
+            else:  # below the theory by the index's shortfall (< 6 %), within the quick bracket (2 %)
+                assert float(theory) == pytest.approx(th, rel=1e-3)
+                assert 0.92 * th < float(observed) < 1.01 * th, (name, cells)
+        lost = dichotomy_loss_intervals(tableau)
+        assert cells[9] == "never" if not lost else cells[9].startswith(f"({lost[0][0]:.4g}, ")
+        assert cells[10] == "yes", (name, cells)
+    assert "**Which collocation scheme for a small-α problem: Gauss2.**" in section
+    data = json.loads((folder / "rk_phase.json").read_text())
+    for model, grid in data["phase"]["grids"].items():
+        records = data["phase"]["records"][model]
+        assert len(records) == 4 * 2 * grid["alpha"][2] * grid["dt"][2]
+        assert {r["tau"] for r in records} == {"gauss2", "radau2", "lobatto3", "lobatto2"}
+    # the closed form never oscillates for gauss2: no jellyfish point of it is oscillatory, observed or in theory
+    gauss2 = [r for r in data["phase"]["records"]["jellyfish"] if r["tau"] == "gauss2"]
+    assert gauss2 and all(r["observed_class"] == r["theory_class"] == "smooth" for r in gauss2)
 
 
 # ---------------------------------------------------------------------- a killed run

@@ -13,7 +13,7 @@ from ocpstab.cli import main
 from ocpstab.models.jellyfish import alpha_threshold
 
 ROOT = Path(__file__).resolve().parents[1]
-FIGURES = ("fig1_spectrum", "fig2_velocity", "fig3_phase", "fig4_pendulum", "fig4_onset", "fig5_bounds")
+FIGURES = ("fig1_spectrum", "fig2_velocity", "fig3_phase", "fig4_pendulum", "fig4_onset", "fig5_bounds", "rk_phase")
 
 
 #: The data file of each figure.
@@ -24,6 +24,7 @@ DATA = {
     "fig4_pendulum": ("json",),
     "fig4_onset": ("json",),
     "fig5_bounds": ("json",),
+    "rk_phase": ("json",),
 }
 
 
@@ -71,6 +72,7 @@ def test_report_lays_the_papers_numbers_beside_ours(run):
         "pendulum",
         "Corrections",
         "Control bounds",
+        "Runge–Kutta and collocation schemes",
     ):
         assert section in text
 

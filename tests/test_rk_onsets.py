@@ -20,7 +20,7 @@ Gauss3, 4.9 % for direct Hermite–Simpson, whose ν rises slowly below α_th.  
 zero (indirect radau1 and radau3) only the terminal layer carries the mode, κ < 1 (the control's last jump is a
 fraction of its range that grows with Δt: 0.04 at Δt = 0.02, 0.35 at 0.2 for radau1), and the shortfall is
 larger (1 % and 0.35 %).  The shortfall falls as √threshold: a sensitive index (threshold 1e-9) puts every onset
-within 1 % of the theory (measured: within 0.16 %).
+within 1 % of the theory (its shortfall is at most 0.15 %, direct Hermite–Simpson's).
 
 **Where the mode stays invisible.**  For direct radau2 and direct Hermite–Simpson (lobatto3, and lobatto-iiib3 whose
 pair is the same) ν never exceeds 0.02 below α_th and falls back to 0 like α as α → 0: the theory says oscillatory
@@ -46,7 +46,7 @@ from ocpstab.tableau import PRESETS, alpha_threshold, direct_alpha_threshold, di
 DTS = (0.02, 0.05, 0.1, 0.2)
 METHODS = ("indirect", "direct")
 CASES = [(name, method, dt) for name in PRESETS for method in METHODS for dt in DTS]
-#: The index's defaults, and a sensitive one.  Its shortfall √1e-9 / s is at most 0.16 % (direct Hermite–Simpson);
+#: The index's defaults, and a sensitive one.  Its shortfall √1e-9 / s is at most 0.15 % (direct Hermite–Simpson);
 #: below it the solves' round-off shows: with threshold 1e-12 / noise 1e-14 the smooth direct lobatto-iiib3 solve
 #: at Δt = 0.02 and α = 1.01 α_th has index 3.6e-12 (its onset is then observed 42 % high), with 1e-10 / 1e-12
 #: the smooth direct lobatto-iiib2 solve at Δt = 0.05 and α = 1e-6 has index 1.1e-10.

@@ -42,6 +42,7 @@ from ocpstab.tableau import (
 
 from .figures import PAPER_DT, save
 from .plan import FULL, Plan
+from .rk_report import rk_report
 
 __all__ = ["COLUMNS", "LABELS", "PHASE_SCHEMES", "mode", "rk_study"]
 
@@ -308,6 +309,9 @@ def _ticks(ax, records) -> None:
     ax.yaxis.set_major_formatter(lambda v, _pos: f"{v:.3g}")
     for axis in (ax.xaxis, ax.yaxis):
         axis.set_minor_locator(NullLocator())
+    # room around the grid, and a band above it for a panel's note
+    ax.set_xlim(min(alphas) / 2.5, max(alphas) * 2.5)
+    ax.set_ylim(min(dts) / 1.2, max(dts) * max(1.15, (max(dts) / min(dts)) ** 0.2))
 
 
 def _figure(records, lines, folder: Path, metadata) -> list[str]:
@@ -342,7 +346,7 @@ def _figure(records, lines, folder: Path, metadata) -> list[str]:
                     handles.setdefault("closed-form onset α_th(Δt)", h)
                 else:
                     box = {"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.85}
-                    ax.text(0.04, 0.96, "theory: no onset", transform=ax.transAxes, fontsize=8, style="italic",
+                    ax.text(0.03, 0.975, "theory: no onset", transform=ax.transAxes, fontsize=8, style="italic",
                             va="top", bbox=box, zorder=6)  # fmt: skip
             if i == 0:
                 ax.set_title(f"{model}, {method}", fontsize=11)
@@ -386,6 +390,8 @@ def rk_study(
         "dichotomy": dichotomy,
         "phase": {
             "schemes": list(PHASE_SCHEMES),
+            "labels": dict(LABELS),
+            "columns": [list(c) for c in COLUMNS],
             "grids": {
                 "jellyfish": {"alpha": list(plan.rk_phase_alpha), "dt": list(plan.rk_phase_dt)},
                 "pendulum": {"alpha": list(plan.rk_pendulum_alpha), "dt": list(plan.rk_pendulum_dt)},
@@ -396,6 +402,4 @@ def rk_study(
         },
     }
     write_json(folder / "rk_phase.json", data)
-    from .rk_report import rk_report
-
     return {**data, "files": [*files, "rk_phase.json"], "report": rk_report(data)}

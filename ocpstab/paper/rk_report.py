@@ -1,4 +1,4 @@
-"""The Runge–Kutta section of REPORT.md, from what `ocpstab.paper.rk.rk_study` computed."""
+"""The Runge–Kutta section of REPORT.md, from what `ocpstab.paper.rk.rk_study` computed (and nothing else)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,6 @@ from collections.abc import Mapping
 from typing import Any
 
 from .figures import PAPER_DT
-from .rk import COLUMNS, LABELS, PHASE_SCHEMES
 
 __all__ = ["rk_report"]
 
@@ -119,7 +118,9 @@ def _conclusion(d: Mapping[str, Any]) -> list[str]:
         + f". Higher order is no cure: Gauss3 oscillates both ways beyond γΔt = {_e(g3['gamma_dt'])}"
         f" (α < {_e(g3['theory'])}), while direct Radau3 never does (observed: {_e(r3_d['observed'])})."
         " On the pendulum, points observed oscillatory, unstable or failed (and the largest oscillation index of a"
-        " successful solve): " + "; ".join(f"{LABELS[n]} {_oscillatory(d, 'pendulum', n)}" for n in PHASE_SCHEMES) + "."
+        " successful solve): "
+        + "; ".join(f"{d['phase']['labels'][n]} {_oscillatory(d, 'pendulum', n)}" for n in d["phase"]["schemes"])
+        + "."
     )
     return [text]
 
@@ -166,8 +167,10 @@ def rk_report(d: Mapping[str, Any]) -> list[str]:
         "| scheme | jellyfish indirect | jellyfish direct | pendulum indirect | pendulum direct |",
         "|---|---|---|---|---|",
         *[
-            f"| {LABELS[name]} | " + " | ".join(_panel(d, model, method, name) for model, method in COLUMNS) + " |"
-            for name in PHASE_SCHEMES
+            f"| {d['phase']['labels'][name]} | "
+            + " | ".join(_panel(d, model, method, name) for model, method in d["phase"]["columns"])
+            + " |"
+            for name in d["phase"]["schemes"]
         ],
         "",
         *_conclusion(d),
