@@ -86,10 +86,9 @@ def _conclusion(d: Mapping[str, Any]) -> list[str]:
     g2 = next(o for o in d["orders"] if o["scheme"] == "gauss2")
     hs, hs_i = _onset(d, "lobatto3", "direct"), _onset(d, "lobatto3", "indirect")
     tr, tr_d = _onset(d, "lobatto2", "indirect"), _onset(d, "lobatto2", "direct")
-    r2_i, r2_d, g3 = _onset(d, "radau2", "indirect"), _onset(d, "radau2", "direct"), _onset(d, "gauss3", "direct")
-    r3_d = _onset(d, "radau3", "direct")
+    r2_d, r3_d, g3 = _onset(d, "radau2", "direct"), _onset(d, "radau3", "direct"), _onset(d, "gauss3", "direct")
     g2_seen = [_onset(d, "gauss2", m)["observed"] for m in ("indirect", "direct")]
-    loss = next(r for r in d["dichotomy"] if r["scheme"] == "radau2")["intervals"]
+    radau = [(r["scheme"], r["intervals"][0][0]) for r in d["dichotomy"] if r["scheme"].startswith("radau")]
     text = (
         "**Which collocation scheme for a small-α problem: Gauss2.** On the jellyfish neither of its transcriptions"
         " oscillates for any α or Δt (R(z) has no real zero or pole, and det S = Q(γΔt)Q(−γΔt) > 0); observed: "
@@ -97,26 +96,28 @@ def _conclusion(d: Mapping[str, Any]) -> list[str]:
         + f" down to α = {_e(d['onset_alpha'][0])} at Δt = {PAPER_DT:g}. It keeps the dichotomy, its indirect and"
         f" direct transcriptions are one discrete problem (Ā = A), and its nodal order is 4 (measured"
         f" {g2['indirect']['slope']:.2f}, {g2['direct']['slope']:.2f})."
-        " For a direct transcription on Lobatto nodes, Hermite–Simpson comes next: indirectly it never oscillates"
-        f" (observed: {_e(hs_i['observed'])}); directly it does in theory below α_th = {_e(hs['theory'])}"
-        " (about Δt²/24)"
+        f" Directly, Radau3 never oscillates either (det S > 0 for every η and σ; observed: {_e(r3_d['observed'])}),"
+        f" nor does the trapezoid while bΔt < 2m (observed: {_e(tr_d['observed'])}), and Hermite–Simpson does only"
+        f" faintly: below α_th = {_e(hs['theory'])} (about Δt²/24)"
     )
     v = hs.get("visibility")
     if v is not None:
         text += (
-            f", but its mode shrinks by at least 1/ν_max = {1 / v['nu_max']:.0f} per step: a zig-zag of at most"
-            f" ν_max² = {v['nu_max'] ** 2:.1e} of the range, invisible to the default index below a band under α_th"
+            f" its mode shrinks by at least 1/ν_max = {1 / v['nu_max']:.0f} per step, a zig-zag of at most"
+            f" ν_max² = {v['nu_max'] ** 2:.1e} of the range that the default index sees only in a band under α_th"
             f" (ν falls back to 0 like α: {v['nu_at_alpha_min']:.1e} at α = 1e-6)"
         )
-    v = tr.get("visibility")
+    v, w = tr.get("visibility"), r2_d.get("visibility")
     text += (
-        f". The trapezoid is indirect MP (α_th = {_e(tr['theory'])}"
-        + (f", and its mode persists: ν = {v['nu_at_alpha_min']:.2f} at α = 1e-6" if v else "")
-        + f"); directly it never oscillates while bΔt < 2m (observed: {_e(tr_d['observed'])})."
-        f" Radau2 oscillates both ways (below α = {_e(r2_i['theory'])} indirect, {_e(r2_d['theory'])} direct)"
-        + (f" and its indirect scheme loses the dichotomy beyond γΔt = {loss[0][0]:.3g}" if loss else "")
-        + f". Higher order is no cure: Gauss3 oscillates both ways beyond γΔt = {_e(g3['gamma_dt'])}"
-        f" (α < {_e(g3['theory'])}), while direct Radau3 never does (observed: {_e(r3_d['observed'])})."
+        f"; direct Radau2 oscillates below {_e(r2_d['theory'])}"
+        + (f" (ν_max = {w['nu_max']:.3g})" if w else "")
+        + f". Indirectly, avoid the trapezoid, which is MP (α_th = {_e(tr['theory'])}"
+        + (f", with a mode that persists: ν = {v['nu_at_alpha_min']:.2f} at α = 1e-6" if v else "")
+        + "), and Radau IIA, which loses the dichotomy beyond γΔt = "
+        + ", ".join(f"{g:.3g} ({name})" for name, g in radau)
+        + f"; Hermite–Simpson never oscillates indirectly (observed: {_e(hs_i['observed'])})."
+        f" Higher order is no cure: Gauss3 oscillates both ways beyond γΔt = {_e(g3['gamma_dt'])}"
+        f" (α < {_e(g3['theory'])} at Δt = {PAPER_DT:g})."
         " On the pendulum, points observed oscillatory, unstable or failed (and the largest oscillation index of a"
         " successful solve): "
         + "; ".join(f"{d['phase']['labels'][n]} {_oscillatory(d, 'pendulum', n)}" for n in d["phase"]["schemes"])
