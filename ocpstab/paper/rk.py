@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from ocpstab import observed_onset, oscillation_index, solve
+from ocpstab import ObservedOnset, Problem, Result, observed_onset, oscillation_index, solve
 from ocpstab._io import write_json
 from ocpstab.models import load_model
 from ocpstab.onset import log_bisection
@@ -94,7 +94,8 @@ def mode(name: str, method: str, dt: float, alpha: float) -> tuple[float, str] |
 
 
 # ---------------------------------------------------------------------- orders
-def _orders(problem, plan: Plan) -> list[dict[str, Any]]:
+def _orders(problem: Problem, plan: Plan) -> list[dict[str, Any]]:
+    """Per preset: the max nodal error of x against the closed form at a few steps, both ways, and its slope."""
     rows = []
     T = _ORDER_VALUES["T"]
     for name, tableau in PRESETS.items():
@@ -112,7 +113,7 @@ def _orders(problem, plan: Plan) -> list[dict[str, Any]]:
 
 
 # ---------------------------------------------------------------------- what the index saw
-def _series(result, component: str) -> np.ndarray:
+def _series(result: Result, component: str) -> np.ndarray:
     """The series the oscillation index names `component` (``x[0]``, ``lam[0]``, ``u[0]``, ``u_stage2[0]``)."""
     name, j = component[:-1].split("[")
     if name.startswith("u_stage"):
@@ -121,7 +122,7 @@ def _series(result, component: str) -> np.ndarray:
     return getattr(result, name)[:, int(j)]
 
 
-def _seen(result) -> dict[str, Any]:
+def _seen(result: Result) -> dict[str, Any]:
     """The zig-zag the default index measured: component, time, κ (jump over range) and the increments' ratio."""
     idx = oscillation_index(result)
     y = _series(result, idx.component)
@@ -137,7 +138,7 @@ def _seen(result) -> dict[str, Any]:
     }
 
 
-def _visibility(name: str, method: str, dt: float, th: float, onset, problem) -> dict[str, Any]:
+def _visibility(name: str, method: str, dt: float, th: float, onset: ObservedOnset, problem: Problem) -> dict[str, Any]:
     """ν at both ends of the observed bracket, κ, the shortfall predicted from κν² = threshold, and ν_max."""
     lo, hi = onset.bracket
     seen = _seen(solve(problem, dt, name, {"alpha": lo}, method=method))
@@ -153,6 +154,7 @@ def _visibility(name: str, method: str, dt: float, th: float, onset, problem) ->
     predicted = log_bisection(visible, (0.5 * th, top), 1e-9, grid=[top, 0.5 * th])
     alphas = np.geomspace(_ALPHA_MIN, top, 80)
     nus = [m[0] for m in (mode(name, method, dt, float(a)) for a in alphas) if m is not None]
+    at_min = mode(name, method, dt, _ALPHA_MIN)
     return {
         "nu": [nu_lo, found[0] if found else 0.0],
         "layer": layer,
@@ -160,12 +162,13 @@ def _visibility(name: str, method: str, dt: float, th: float, onset, problem) ->
         "shortfall": 1 - onset.observed_alpha / th,
         "predicted_shortfall": None if predicted.alpha is None else 1 - predicted.alpha / th,
         "nu_max": float(max(nus)),
-        "nu_at_alpha_min": nus[0],
+        "nu_at_alpha_min": None if at_min is None else at_min[0],
     }
 
 
 # ---------------------------------------------------------------------- onsets and the dichotomy
-def _onsets(problem, plan: Plan) -> list[dict[str, Any]]:
+def _onsets(problem: Problem, plan: Plan) -> list[dict[str, Any]]:
+    """Per preset and method at Δt = 0.1: the closed-form onset, the observed one, and the mode's visibility."""
     dt = PAPER_DT
     rows = []
     for name, tableau in PRESETS.items():
@@ -197,7 +200,7 @@ def _onsets(problem, plan: Plan) -> list[dict[str, Any]]:
     return rows
 
 
-def _dichotomy(problem) -> list[dict[str, Any]]:
+def _dichotomy(problem: Problem) -> list[dict[str, Any]]:
     """The indirect scheme's loss intervals in γΔt, each end checked by a solve on either side (Δt = 0.1)."""
     dt = PAPER_DT
     g_max = dt * math.sqrt(1.0 + 1.0 / _ALPHA_MIN)
@@ -241,6 +244,7 @@ COLUMNS = (("jellyfish", "indirect"), ("jellyfish", "direct"), ("pendulum", "ind
 
 
 def _sweeps(plan: Plan, jobs: int | None) -> dict[str, Any]:
+    """The (α, Δt) sweeps of the panel schemes, both ways, on the jellyfish and the pendulum."""
     import functools
 
     from ocpstab.sweep import run_sweep
@@ -274,7 +278,7 @@ def _theory_lines(plan: Plan) -> list[dict[str, Any]]:
     return lines
 
 
-def _counts(records) -> dict[str, dict[str, Any]]:
+def _counts(records: Mapping[str, list[dict[str, Any]]]) -> dict[str, dict[str, Any]]:
     """Per panel: the observed classes, and the points whose observed class is the theory's."""
     out = {}
     for model, recs in records.items():
@@ -297,7 +301,7 @@ def _counts(records) -> dict[str, dict[str, Any]]:
     return out
 
 
-def _ticks(ax, records) -> None:
+def _ticks(ax: Any, records: list[dict[str, Any]]) -> None:
     """Decades of α and the grid's Δt as the ticks, no minor ticks (also much faster to draw than log locators)."""
     from matplotlib.ticker import FixedLocator, NullLocator
 
@@ -314,7 +318,13 @@ def _ticks(ax, records) -> None:
     ax.set_ylim(min(dts) / 1.2, max(dts) * max(1.15, (max(dts) / min(dts)) ** 0.2))
 
 
-def _figure(records, lines, folder: Path, metadata) -> list[str]:
+def _figure(
+    records: Mapping[str, list[dict[str, Any]]],
+    lines: list[dict[str, Any]],
+    folder: Path,
+    metadata: Mapping[str, str] | None,
+) -> list[str]:
+    """Four schemes (rows) by model and method (columns): observed classes over the theory's, onset lines."""
     from ocpstab.plots import plt
 
     fig, axes = plt.subplots(len(PHASE_SCHEMES), len(COLUMNS), figsize=(13.5, 12.5), sharex="col", sharey="col")
