@@ -331,3 +331,19 @@ def test_transcribe_with_a_scheme_is_the_build_the_solve_uses(jelly, name):
 def test_transcribe_refuses_an_unknown_scheme(jelly):
     with pytest.raises(InputError, match="gauss2"):
         ocpstab.transcribe_indirect(jelly, 10, scheme="gauss9")
+
+
+@pytest.mark.parametrize("name", ["radau2", "gauss3", "lobatto3"])
+@pytest.mark.parametrize("dt", [0.02, 0.05, 0.1, 0.2])
+def test_the_step_eigenvalues_at_the_direct_pole_keep_one_inside_and_one_outside(jelly, name, dt):
+    """Exactly at the direct onset the step has a pole: μ → ∞ and 1/μ → 0, round-off of either map's norm."""
+    from ocpstab.linear.linearise import point_spectra
+    from ocpstab.tableau import direct_alpha_threshold
+
+    alpha = direct_alpha_threshold(PRESETS[name], dt)
+    scheme = as_scheme(name).direct_pairing()
+    for a in (alpha, alpha * (1 + 1e-12), alpha * (1 - 1e-12)):
+        mu = np.abs(point_spectra(jelly, dt, scheme, jelly.values({"alpha": a}))[0])
+        assert mu[0] > 1e12 and mu[1] < 1e-12, (a, mu)  # the closed form's pair, |μ| ≈ 2.6e13 next to the pole
+    r = ocpstab.solve(jelly, dt, name, {"alpha": alpha}, method="direct")
+    assert r.success, r.message

@@ -19,6 +19,9 @@ __all__ = ["RATIONAL_MIN_NZ", "eigvals", "eliminate", "point_eigenvalues", "step
 #: complements (two, and the solves of size 2nx + nu before them): 0.5 s against 2 s at nx = 400.
 RATIONAL_MIN_NZ = 64
 
+#: A map's eigenvalue below this multiple of ε‖map‖ is round-off (`_combine`).
+_NOISE = 1e3 * np.finfo(float).eps
+
 
 def eliminate(A: np.ndarray, B: np.ndarray, r: np.ndarray, nz: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Batched M = −(B⁻¹A)[:nz], c = −(B⁻¹r)[:nz]; steps whose B is singular become NaN (and flagged)."""
@@ -146,10 +149,16 @@ def _combine(d_f, d_b, n_f: float, n_b: float, A: np.ndarray, B: np.ndarray, nz:
     f = sorted_discrete(d_f)
     nu = sorted_discrete(d_b)[::-1]  # by increasing modulus: rank k pairs with f[k]
     b = np.divide(1.0, nu, out=np.full(nu.shape, complex(np.inf, 0.0)), where=nu != 0)
-    if not np.isfinite(n_f):
-        return b
-    if not np.isfinite(n_b):
-        return f
+    if not (np.isfinite(n_f) and np.isfinite(n_b)):
+        # one map only: its eigenvalues carry an absolute error of about ε‖map‖.  Near a pole of the other
+        # map's step (a zero and a pole at once, to round-off) that error reaches the map's smallest
+        # eigenvalue, which is then noise of either sign: the shifted pencil decides instead
+        d, norm = (b, n_b) if np.isfinite(n_b) else (f, n_f)
+        small = np.min(np.abs(nu)) if np.isfinite(n_b) else np.min(np.abs(f))
+        if _NOISE * norm < small:
+            return d
+        shifted = _shifted_pencil(A, B, nz)
+        return d if np.any(np.isnan(shifted)) else shifted
     return sorted_discrete(np.where(np.abs(f) * n_b >= np.abs(nu) * n_f, f, b))
 
 
