@@ -14,6 +14,8 @@ block) are scattered and summed into the global sparse matrix by one constant sp
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import casadi as ca
 import numpy as np
 
@@ -23,19 +25,31 @@ from ..problem import Problem
 __all__ = ["derivative_functions"]
 
 
-def _scatter(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> tuple[ca.Sparsity, ca.DM]:
-    """Sparsity of the global matrix and the 0/1 matrix summing triplet values into its non-zeros."""
+def _scatter(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> tuple[ca.Sparsity, Callable]:
+    """Sparsity of the global matrix and a map from the triplet values (an MX column) to its non-zeros.
+
+    Where every (row, col) occurs once the map is a permutation of the values (one index node);
+    where some repeat (a node shared by two steps' windows) it is the constant 0/1 matrix S that
+    sums the repeated ones, S[where[t], t] = 1.
+    """
     nrow, ncol = shape
     key = cols.astype(np.int64) * nrow + rows.astype(np.int64)
-    uniq, where = np.unique(key, return_inverse=True)  # sorted by (col, row): CCS order
+    order = np.argsort(key, kind="stable")  # by (col, row): CCS order
+    ordered = key[order]
+    repeated = bool(np.any(ordered[1:] == ordered[:-1]))
+    uniq = np.unique(ordered) if repeated else ordered
     ucol, urow = uniq // nrow, uniq % nrow
     colind = np.zeros(ncol + 1, dtype=np.int64)
     np.add.at(colind, ucol + 1, 1)
     sparsity = ca.Sparsity(nrow, ncol, np.cumsum(colind).tolist(), urow.tolist())
+    if not repeated:
+        index = order.tolist()
+        return sparsity, lambda values: values[index]
+    where = np.searchsorted(uniq, key)
     nt = len(key)
     # S (nnz × nt): S[where[t], t] = 1, in CCS (one entry per column t).
-    s_sp = ca.Sparsity(len(uniq), nt, list(range(nt + 1)), where.tolist())
-    return sparsity, ca.DM(s_sp, 1.0)
+    S = ca.DM(ca.Sparsity(len(uniq), nt, list(range(nt + 1)), where.tolist()), 1.0)
+    return sparsity, lambda values: ca.mtimes(S, values)
 
 
 def derivative_functions(
@@ -72,7 +86,8 @@ def derivative_functions(
     jac_loc = ca.jacobian(g_s, z)
     hess_loc = ca.triu(ca.hessian(sig_s * cost_s + ca.dot(lam_s, g_s), z)[0])
     # One Function per NLP derivative, so that no evaluation computes outputs it discards.
-    d_grad = ca.Function("direct_step_grad", [z, P_s], [cost_s, ca.gradient(cost_s, z)])
+    grad_loc = ca.jacobian(cost_s, z).T  # structural non-zeros only (a stage cost leaves the nodes out)
+    d_grad = ca.Function("direct_step_grad", [z, P_s], [cost_s, ca.vertcat(*grad_loc.nonzeros())])
     d_jac = ca.Function("direct_step_jac", [z, P_s], [g_s, ca.vertcat(*jac_loc.nonzeros())])
     d2 = ca.Function("direct_step_d2", [z, lam_s, sig_s, P_s], [ca.vertcat(*hess_loc.nonzeros())])
 
@@ -97,9 +112,10 @@ def derivative_functions(
     phi_sx = problem.functions["phi"](xs, ps)
     dphi = ca.Function("dphi", [xs, ps], [ca.gradient(phi_sx, xs)])(xN, p)
     f = ca.sum2(Lrow) + phi
-    rows = np.concatenate([(offset[:, None] + np.arange(nz)[None, :]).ravel(), xo + np.arange(nx)])
-    sp_g, S_g = _scatter(rows, np.zeros_like(rows), (nw, 1))
-    grad = ca.mtimes(S_g, ca.vertcat(ca.vec(grads), dphi))
+    gr = np.array(grad_loc.sparsity().get_triplet()[0], dtype=np.int64)
+    rows = np.concatenate([(offset[:, None] + gr[None, :]).ravel(), xo + np.arange(nx)])
+    sp_g, to_g = _scatter(rows, np.zeros_like(rows), (nw, 1))
+    grad = to_g(ca.vertcat(ca.vec(grads), dphi))
     grad_f = ca.Function("nlp_grad_f", [w, P], [f, ca.densify(ca.MX(sp_g, grad))], ["x", "p"], ["f", "grad_f_x"])
 
     # ---------------- constraints and Jacobian
@@ -109,8 +125,8 @@ def derivative_functions(
     jr, jc = np.array(jsp.get_triplet()[0], dtype=np.int64), np.array(jsp.get_triplet()[1], dtype=np.int64)
     rows = np.concatenate([np.arange(nx), (nx + steps[:, None] * nc + jr[None, :]).ravel()])
     cols = np.concatenate([np.arange(nx), (offset[:, None] + jc[None, :]).ravel()])
-    sp_j, S_j = _scatter(rows, cols, (ng, nw))
-    jvals = ca.mtimes(S_j, ca.vertcat(ca.DM.ones(nx), ca.vec(jnz)))
+    sp_j, to_j = _scatter(rows, cols, (ng, nw))
+    jvals = to_j(ca.vertcat(ca.DM.ones(nx), ca.vec(jnz)))
     jac_g = ca.Function("nlp_jac_g", [w, P], [g, ca.MX(sp_j, jvals)], ["x", "p"], ["g", "jac_g_x"])
 
     # ---------------- Hessian of the Lagrangian (upper triangle)
@@ -122,8 +138,8 @@ def derivative_functions(
     tvals = ca.Function("hphi", [xs, ps], [ca.vertcat(*hphi.nonzeros())])(xN, p) if tsp.nnz() else ca.MX(0, 1)
     rows = np.concatenate([(offset[:, None] + hr[None, :]).ravel(), xo + tr_])
     cols = np.concatenate([(offset[:, None] + hc[None, :]).ravel(), xo + tc_])
-    sp_h, S_h = _scatter(rows, cols, (nw, nw))
-    hvals = ca.mtimes(S_h, ca.vertcat(ca.vec(hnz), lamf * tvals))
+    sp_h, to_h = _scatter(rows, cols, (nw, nw))
+    hvals = to_h(ca.vertcat(ca.vec(hnz), lamf * tvals))
     hess_lag = ca.Function(
         "nlp_hess_l", [w, P, lamf, lamg], [ca.MX(sp_h, hvals)], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
     )
