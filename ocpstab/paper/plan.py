@@ -57,6 +57,12 @@ class Plan:
         The jellyfish's grid of the Runge–Kutta phase panels.
     rk_pendulum_alpha, rk_pendulum_dt : (lo, hi, n)
         The pendulum's grid of the Runge–Kutta phase panels.
+    heat_nx, heat_dt, heat_alphas
+        The heat section's grid, step and control weights of its side-by-side table (T = 1).
+    heat_bound_nx, heat_bound_factors, heat_bound_steps
+        The (nx, Δt) diagram: each nx solved at Δt ≈ factor · 2/γ_nx on T = steps · 2/γ_nx.
+    heat_phase_alpha, heat_phase_direct_alpha, heat_phase_dt, heat_phase_T
+        The (α, Δt) sweep at heat_nx (indirect MP and iE; direct iE on its own α range) on the horizon T.
     """
 
     name: str = "full"
@@ -85,6 +91,16 @@ class Plan:
     rk_phase_dt: tuple[float, float, int] = (0.04, 0.5, 4)
     rk_pendulum_alpha: tuple[float, float, int] = (1e-4, 1e-1, 4)
     rk_pendulum_dt: tuple[float, float, int] = (0.1, 0.2, 2)
+    heat_nx: int = 50
+    heat_dt: float = 0.02
+    heat_alphas: tuple[float, ...] = (1e-2, 1e-6)
+    heat_bound_nx: tuple[int, ...] = (5, 10, 20, 50)
+    heat_bound_factors: tuple[float, ...] = (0.4, 0.8, 1.25, 2.5)
+    heat_bound_steps: int = 20
+    heat_phase_alpha: tuple[float, float, int] = (1e-10, 1e-2, 5)
+    heat_phase_direct_alpha: tuple[float, float, int] = (1e-6, 1e-2, 3)
+    heat_phase_dt: tuple[float, float, int] = (8e-5, 5e-4, 4)
+    heat_phase_T: float = 3e-3
 
     @property
     def quick(self) -> bool:
@@ -122,5 +138,14 @@ QUICK = Plan(
     rk_phase_dt=(0.1, 0.5, 2),
     rk_pendulum_alpha=(1e-2, 1e-1, 2),
     rk_pendulum_dt=(0.2, 0.4, 2),
+    heat_nx=10,
+    heat_alphas=(1e-2, 1e-6),
+    heat_bound_nx=(5, 10),
+    heat_bound_factors=(0.8, 1.25),
+    heat_bound_steps=10,
+    heat_phase_alpha=(1e-8, 1e-2, 2),
+    heat_phase_direct_alpha=(1e-4, 1e-2, 2),
+    heat_phase_dt=(2e-3, 8e-3, 2),
+    heat_phase_T=4.8e-2,
 )
 """The same stages and files on coarse grids, in a few seconds (``ocpstab reproduce --quick``)."""

@@ -64,6 +64,7 @@ def report(
     run_id: str | None = None,
     bounds: dict[str, Any] | None = None,
     runge_kutta: dict[str, Any] | None = None,
+    heat: dict[str, Any] | None = None,
 ) -> str:
     """The text of REPORT.md from the results of each stage.
 
@@ -85,6 +86,8 @@ def report(
         What `ocpstab.paper.bounds.bounds_study` returns (the control-bounds section).
     runge_kutta : dict, optional
         What `ocpstab.paper.rk.rk_study` returns (the Runge–Kutta section).
+    heat : dict, optional
+        What `ocpstab.paper.heat.heat_study` returns (the heat-equation section).
     """
     dt = PAPER_DT
     th_mp, th_ie = alpha_threshold(0.5, dt), alpha_threshold(0.0, dt)
@@ -233,6 +236,7 @@ def report(
         "",
         *(["### 6. Control bounds", "", *bounds["report"], ""] if bounds else []),
         *(["### 7. Runge–Kutta and collocation schemes", "", *runge_kutta["report"], ""] if runge_kutta else []),
+        *(["### 8. The heat equation: a stiff problem mode by mode", "", *heat["report"], ""] if heat else []),
         "## Run",
         "",
         "| stage | seconds |",

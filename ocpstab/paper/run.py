@@ -11,7 +11,7 @@ from typing import Any
 from ocpstab import InputError
 from ocpstab._io import write_text
 
-from . import bounds, figures, findings, pendulum_report, rk
+from . import bounds, figures, findings, heat, pendulum_report, rk
 from .output import Staging
 from .plan import FULL, QUICK
 from .report import report
@@ -30,6 +30,8 @@ STEMS = (
     "fig5_bounds",
     "fig5_phase_bounded",
     "rk_phase",
+    "heat_ringing",
+    "heat_phase",
     "REPORT",
     "MANIFEST",
 )
@@ -102,9 +104,23 @@ def reproduce(
         ie = stage("indirect iE beyond gamma*dt = 2", findings.ie_blow_up)
         fb = stage("Fig. 5: control bounds", bounds.bounds_study, folder, plan, jobs, meta)
         fr = stage("Runge-Kutta schemes: orders, onsets, phase panels", rk.rk_study, folder, plan, jobs, meta)
+        fh = stage("heat equation", heat.heat_study, folder, plan, jobs, meta)
         total = time.perf_counter() - start
         text = report(
-            f1, f2, f3, f4, on, od, ie, stages, total, plan=plan, run_id=staging.run_id, bounds=fb, runge_kutta=fr
+            f1,
+            f2,
+            f3,
+            f4,
+            on,
+            od,
+            ie,
+            stages,
+            total,
+            plan=plan,
+            run_id=staging.run_id,
+            bounds=fb,
+            runge_kutta=fr,
+            heat=fh,
         )
         write_text(folder / "REPORT.md", text)
         staging.write_manifest(plan=plan.name)
