@@ -32,6 +32,7 @@ FILES = sorted(
     [f"{stem}.{ext}" for stem in STEMS[:6] for ext in ("png", "pdf", "json")]
     + ["fig5_phase_bounded.png", "fig5_phase_bounded.pdf", "fig3_phase.csv", "REPORT.md"]
     + ["rk_phase.png", "rk_phase.pdf", "rk_phase.json"]
+    + ["heat_ringing.png", "heat_ringing.pdf", "heat_ringing.json", "heat_phase.png", "heat_phase.pdf"]
 )
 
 
@@ -85,6 +86,7 @@ ALLOWED = {
     "ocpstab.onset",
     "ocpstab.models.jellyfish_bounded",
     "ocpstab.tableau",
+    "ocpstab.models.heat",
 }
 
 

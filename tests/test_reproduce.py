@@ -13,7 +13,17 @@ from ocpstab.cli import main
 from ocpstab.models.jellyfish import alpha_threshold
 
 ROOT = Path(__file__).resolve().parents[1]
-FIGURES = ("fig1_spectrum", "fig2_velocity", "fig3_phase", "fig4_pendulum", "fig4_onset", "fig5_bounds", "rk_phase")
+FIGURES = (
+    "fig1_spectrum",
+    "fig2_velocity",
+    "fig3_phase",
+    "fig4_pendulum",
+    "fig4_onset",
+    "fig5_bounds",
+    "rk_phase",
+    "heat_ringing",
+    "heat_phase",
+)
 
 
 #: The data file of each figure.
@@ -25,6 +35,8 @@ DATA = {
     "fig4_onset": ("json",),
     "fig5_bounds": ("json",),
     "rk_phase": ("json",),
+    "heat_ringing": ("json",),  # the data of the whole heat section
+    "heat_phase": (),
 }
 
 
@@ -73,6 +85,8 @@ def test_report_lays_the_papers_numbers_beside_ours(run):
         "Corrections",
         "Control bounds",
         "Runge–Kutta and collocation schemes",
+        "The heat equation",
+        "CFL-like bound",
     ):
         assert section in text
 

@@ -130,7 +130,8 @@ def _bound_lines(d: Mapping[str, Any]) -> list[str]:
             if exact
             else "The status does NOT follow the bound at every point: see `heat_ringing.json` (key `bound`)."
         ),
-        "Above Δt = 1/γ_nx it succeeds but oscillates. A practical step (Δt = 0.01 on T = 1) is "
+        "Between 1/γ_nx and 2/γ_nx it succeeds, with a negative eigenvalue in its stiffest modes (theory",
+        "oscillatory; whether the index sees it: below). A practical step (Δt = 0.01 on T = 1) is "
         f"{0.01 / indirect_ie_max_dt(d['bound_alpha'], 50):.0f} times the bound at nx = 50.",
     ]
     return L
