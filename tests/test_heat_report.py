@@ -105,6 +105,23 @@ def test_ie_bound_is_two_over_gamma_and_about_h2_over_2():
         assert 2 / g == pytest.approx(h * h / 2, rel=0.07)
 
 
+def test_gauss2_never_changes_sign_nor_damps_the_stiff_modes(quick):
+    """R(z) = 1 + z bᵀ(I − zA)⁻¹1 of the 2-stage Gauss tableau (typed from its closed form): R(−x) > 0 for
+    every x > 0 and R(−x) → 1; and the section's gauss2 rows do not oscillate."""
+    r3 = np.sqrt(3.0) / 6
+    A, b = np.array([[0.25, 0.25 - r3], [0.25 + r3, 0.25]]), np.array([0.5, 0.5])
+
+    def R(z):
+        return 1 + z * b @ np.linalg.solve(np.eye(2) - z * A, np.ones(2))
+
+    xs = np.geomspace(1e-3, 1e8, 400)
+    assert all(R(-x) > 0 for x in xs) and R(-1e8) == pytest.approx(1.0, abs=1e-6)
+    assert R(-1.0) == pytest.approx((1 - 1 / 2 + 1 / 12) / (1 + 1 / 2 + 1 / 12), rel=1e-12)
+    _, d = quick
+    rows = [r for r in d["table"] if r["scheme"] == "gauss2"]
+    assert rows and all(r["success"] and r["index"] <= 1e-6 for r in rows)
+
+
 # ---------------------------------------------------------------------- the section's numbers (quick run)
 def test_ie_status_follows_the_numpy_bound(quick):
     _, d = quick

@@ -43,7 +43,7 @@ from .heat_figures import PANELS, phase_figure, ringing_figure
 from .heat_report import report_lines
 from .plan import FULL, Plan
 
-__all__ = ["SCHEMES", "heat_study", "mode_index", "per_mode_class"]
+__all__ = ["SCHEMES", "heat_study", "mode_index", "observed_class", "per_mode_class", "ringing_share"]
 
 #: (method, scheme) of the side-by-side table, in its order.
 SCHEMES = (
@@ -283,9 +283,9 @@ def heat_study(
     jobs : int, optional
         Worker processes of the (α, Δt) sweep; default 1 (in this process).  Unlike the jellyfish's, a point
         here does dense linear algebra of size 2nx = 100 (the dichotomy check, the transfer matrix), which
-        OpenBLAS runs on its own threads: forked workers then compete with each other's threads for the
-        cores, and with the default BLAS threading two workers were measured 5–10× slower than one process
-        (benchmarks/bench_heat_sweep.py).
+        OpenBLAS runs on as many threads as there are CPUs: forked workers bring those threads onto the same
+        cores.  Measured on 2 shared cores (benchmarks/bench_heat_sweep.py, 64 points): 12–243 s serial and
+        20–109 s on two workers with the default threads, 11.7 s and 8.7 s with ``OPENBLAS_NUM_THREADS=1``.
     metadata : mapping, optional
         Written into the figures (the run id).
 

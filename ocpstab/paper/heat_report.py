@@ -85,20 +85,25 @@ def _pick(table: list[dict[str, Any]]) -> list[str]:
 
     small, large = min(r["alpha"] for r in table), max(r["alpha"] for r in table)
     die, mp, ie = get(small, "direct", "iE"), get(small, "indirect", "MP"), get(small, "indirect", "iE")
-    rad = get(small, "direct", "radau2")
+    rad, gau = get(small, "direct", "radau2"), get(small, "direct", "gauss2")
+    rad_th = sorted({get(a, "direct", "radau2")["theory_class"] for a in (small, large)})
+    gau_th = sorted({get(a, "direct", "gauss2")["theory_class"] for a in (small, large)})
     lines = [
-        "**Which to pick for a stiff problem.** Direct iE: the only scheme of the table whose pairing keeps the",
-        "dichotomy and has no negative eigenvalue in any mode at any (α, Δt) (per-mode formulas; the phase diagrams",
-        f"below). At α = {small:g} its error in y is {_e(die['error_y'])} with index {die['index']:.2g}, where MP's is "
+        "**Which to pick for a stiff problem.** Direct iE: its pairing keeps the dichotomy and has no negative",
+        "eigenvalue in any mode at any (α, Δt) (per-mode formulas; the phase diagrams below). At "
+        f"α = {small:g} its error in y is {_e(die['error_y'])} with index {die['index']:.2g}, where MP's is "
         f"{_e(mp['error_y'])} with index {mp['index']:.2g}",
         f"and indirect iE returns {ie['status']}. It is first order: at α = {large:g}, where the stiff modes carry "
         f"almost none of the target, MP's error is {_e(get(large, 'indirect', 'MP')['error_y'])} against direct iE's "
         f"{_e(get(large, 'direct', 'iE')['error_y'])}.",
         f"Direct radau2 (L-stable) is more accurate than both ({_e(rad['error_y'])} at α = {small:g}, "
-        f"{_e(get(large, 'direct', 'radau2')['error_y'])} at α = {large:g}) but its index is {rad['index']:.2g} at "
-        f"α = {small:g} ({rad['index_where']}).",
-        "Avoid indirect iE (dichotomy lost above Δt ≈ h²/(2κ)) and, where the stiff modes are excited, MP and gauss2",
-        "(|R(∞)| = 1: the stiff modes are not damped).",
+        f"{_e(get(large, 'direct', 'radau2')['error_y'])} at α = {large:g}), but the theory of its transcription at "
+        f"these points is {' / '.join(rad_th)} and its index is {rad['index']:.2g} at α = {small:g} "
+        f"({rad['index_where']}).",
+        f"Direct gauss2 (theory here: {' / '.join(gau_th)}; R(z) = (1 + z/2 + z²/12)/(1 − z/2 + z²/12) has no real"
+        " zero) does not ring but does not damp the stiff",
+        f"modes either (R(−∞) = 1): error {_e(gau['error_y'])} at α = {small:g}. Avoid indirect iE above "
+        "Δt ≈ h²/(2κ), and MP (R(−∞) = −1) and gauss2 where the stiff modes are excited.",
     ]
     return lines
 
