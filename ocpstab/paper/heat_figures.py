@@ -135,7 +135,7 @@ def _classes(ax, points: Sequence[Mapping[str, Any]], xkey: str) -> None:
             ax.scatter(
                 [p[xkey] for p in sel],
                 [p["dt"] for p in sel],
-                s=30,
+                s=36,
                 c=color,
                 marker=marker,
                 linewidths=1.2,
@@ -201,7 +201,7 @@ def phase_figure(phase: Mapping[str, Any], bound: Sequence[Mapping[str, Any]], b
         _classes(ax, [r for r in records if (r["method"], r["scheme"]) == panel], "alpha")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlim(a_lo, a_hi)
+        ax.set_xlim(a_lo * 1.6, a_hi / 1.6)  # no tick label at the shared edges
         ax.set_ylim(d_lo, d_hi)
         ax.set_xlabel("α")
         ax.xaxis.set_major_locator(matplotlib.ticker.LogLocator(base=100.0))

@@ -96,9 +96,9 @@ class Plan:
     heat_alphas: tuple[float, ...] = (1e-2, 1e-6)
     heat_bound_nx: tuple[int, ...] = (5, 10, 20, 50)
     heat_bound_factors: tuple[float, ...] = (0.4, 0.8, 1.25, 2.5)
-    heat_bound_steps: int = 20
-    heat_phase_alpha: tuple[float, float, int] = (1e-10, 1e-2, 5)
-    heat_phase_direct_alpha: tuple[float, float, int] = (1e-6, 1e-2, 3)
+    heat_bound_steps: int = 16
+    heat_phase_alpha: tuple[float, float, int] = (1e-9, 1e-3, 4)
+    heat_phase_direct_alpha: tuple[float, float, int] = (1e-5, 1e-3, 2)
     heat_phase_dt: tuple[float, float, int] = (8e-5, 5e-4, 4)
     heat_phase_T: float = 3e-3
 
