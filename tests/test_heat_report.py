@@ -7,6 +7,8 @@ discrete solution of each mode assembled and solved with scipy (tests/test_heat.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -255,3 +257,19 @@ def test_report_states_the_bound_plainly_only_when_it_holds(quick):
     flip["status"] = "dichotomy_lost"
     text = "\n".join(report_lines({**d, "bound": rows}))
     assert "does NOT follow the bound" in text and "at every point above the bound" not in text
+
+
+def test_the_full_plan_solves_in_a_single_threaded_interpreter(quick, monkeypatch):
+    """`heat_single_threaded_blas`: the same numbers from a fresh interpreter with its BLAS on one thread."""
+    import json
+
+    from ocpstab.paper.heat import BLAS_THREADS, _compute_single_threaded
+
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    table, kept, ringing, bound, phase = _compute_single_threaded(QUICK, None)
+    _, d = quick
+    assert "OPENBLAS_NUM_THREADS" not in os.environ and BLAS_THREADS[0] == "OPENBLAS_NUM_THREADS"  # ours untouched
+    for key, mine in (("table", table), ("ringing", ringing), ("bound", bound), ("phase", phase["records"])):
+        assert json.dumps(mine, sort_keys=True, default=str) == json.dumps(d[key], sort_keys=True, default=str), key
+    mp = kept["indirect MP"]
+    assert mp.x.shape == (round(1 / QUICK.heat_dt) + 1, QUICK.heat_nx) and mp.success

@@ -18,6 +18,10 @@ Where a solve is not the point the per-mode closed forms are used (`mode_gammas`
 from __future__ import annotations
 
 import functools
+import os
+import pickle
+import subprocess
+import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -58,6 +62,8 @@ SCHEMES = (
 TAU = {"MP": 0.5, "iE": 0.0}
 #: The control weight of the (nx, Δt) diagram and of the iE bound.
 BOUND_ALPHA = 1e-2
+#: The environment variables that fix the BLAS libraries' thread counts when numpy is imported.
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def _model(nx: int) -> str:
@@ -269,6 +275,46 @@ def _agreement(records: list[dict[str, Any]]) -> dict[str, dict[str, int]]:
 
 
 # ---------------------------------------------------------------------- the study
+def _compute(plan: Plan, jobs: int | None) -> tuple:
+    """Every solve of the section: the table, the ring mode by mode, the (nx, Δt) points, the (α, Δt) sweep."""
+    table, kept = _table(plan)
+    ringing = _ringing(plan, kept)
+    bound = _bound_points(plan)
+    phase = _phase(plan, jobs)
+    return table, kept[min(kept)], ringing, bound, phase
+
+
+#: What the fresh interpreter of `_compute_single_threaded` runs: (plan, jobs) pickled in, the result out.
+_CHILD = (
+    "import pickle, sys; from ocpstab.paper.heat import _compute; "
+    "args = pickle.load(sys.stdin.buffer); sys.stdout.buffer.write(pickle.dumps(_compute(*args)))"
+)
+
+
+def _compute_single_threaded(plan: Plan, jobs: int | None) -> tuple:
+    """`_compute` in a fresh interpreter whose BLAS runs on one thread; nothing is written there.
+
+    The child gets this environment with the variables of `BLAS_THREADS` set to 1 (read by the BLAS library
+    when it imports numpy) and this ocpstab first on its path.  Interrupted, this process kills the child;
+    killed, it leaves the child to finish its computation and exit, having written nothing.
+    """
+    root = str(Path(__file__).resolve().parents[2])
+    env = {**os.environ, **dict.fromkeys(BLAS_THREADS, "1")}
+    env["PYTHONPATH"] = os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env
+    )
+    try:
+        out, err = proc.communicate(pickle.dumps((plan, jobs)))
+    except BaseException:
+        proc.kill()
+        proc.wait()
+        raise
+    if proc.returncode != 0:
+        raise RuntimeError(f"the heat section's solves failed (exit {proc.returncode}): {err.decode()[-2000:]}")
+    return pickle.loads(out)
+
+
 def heat_study(
     folder: Path, plan: Plan = FULL, jobs: int | None = None, metadata: Mapping[str, str] | None = None
 ) -> dict[str, Any]:
@@ -281,11 +327,13 @@ def heat_study(
     plan : Plan
         The grids (``heat_*`` fields).
     jobs : int, optional
-        Worker processes of the (α, Δt) sweep; default 1 (in this process).  Unlike the jellyfish's, a point
+        Worker processes of the (α, Δt) sweep; default 1 (in the process that solves).  Unlike the jellyfish's, a point
         here does dense linear algebra of size 2nx = 100 (the dichotomy check, the transfer matrix), which
         OpenBLAS runs on as many threads as there are CPUs: forked workers bring those threads onto the same
         cores.  Measured on 2 shared cores (benchmarks/bench_heat_sweep.py, 64 points): 12–243 s serial and
         20–109 s on two workers with the default threads, 11.7 s and 8.7 s with ``OPENBLAS_NUM_THREADS=1``.
+        So with ``plan.heat_single_threaded_blas`` (the full plan) every solve of the section runs in a fresh
+        interpreter with its BLAS on one thread; the figures and files are made here.
     metadata : mapping, optional
         Written into the figures (the run id).
 
@@ -297,11 +345,9 @@ def heat_study(
     """
     from ocpstab._io import write_json
 
-    table, kept = _table(plan)
-    ringing = _ringing(plan, kept)
-    bound = _bound_points(plan)
-    phase = _phase(plan, jobs)
-    files = save(ringing_figure(kept[min(kept)], ringing), folder, "heat_ringing", metadata)
+    compute = _compute_single_threaded if plan.heat_single_threaded_blas else _compute
+    table, kept, ringing, bound, phase = compute(plan, jobs)
+    files = save(ringing_figure(kept, ringing), folder, "heat_ringing", metadata)
     files += save(phase_figure(phase, bound, BOUND_ALPHA), folder, "heat_phase", metadata)
     data = {
         "table": table,

@@ -63,6 +63,8 @@ class Plan:
         The (nx, Δt) diagram: each nx solved at Δt ≈ factor · 2/γ_nx on T = steps · 2/γ_nx.
     heat_phase_alpha, heat_phase_direct_alpha, heat_phase_dt, heat_phase_T
         The (α, Δt) sweep at heat_nx (indirect MP and iE; direct iE on its own α range) on the horizon T.
+    heat_single_threaded_blas : bool
+        Solve the heat section in a fresh interpreter with its BLAS on one thread (see `heat_study`).
     """
 
     name: str = "full"
@@ -101,6 +103,7 @@ class Plan:
     heat_phase_direct_alpha: tuple[float, float, int] = (1e-5, 1e-3, 2)
     heat_phase_dt: tuple[float, float, int] = (8e-5, 5e-4, 4)
     heat_phase_T: float = 3e-3
+    heat_single_threaded_blas: bool = True
 
     @property
     def quick(self) -> bool:
@@ -147,5 +150,6 @@ QUICK = Plan(
     heat_phase_direct_alpha=(1e-4, 1e-2, 2),
     heat_phase_dt=(2e-3, 8e-3, 2),
     heat_phase_T=4.8e-2,
+    heat_single_threaded_blas=False,
 )
 """The same stages and files on coarse grids, in a few seconds (``ocpstab reproduce --quick``)."""
