@@ -93,3 +93,17 @@ def test_stability_of_a_nonlinear_user_model(capsys, tmp_path):
     assert data["steps"] == 10 and data["alpha_threshold"] is None
     status, data = run_json(capsys, [*argv[:3], "0.5", *argv[4:]])
     assert status == 0 and data["dichotomy_preserved"] is True and data["solve"]["success"] is True
+
+
+def test_a_large_model_prints_its_largest_eigenvalues_and_json_all(capsys, tmp_path):
+    args = ["stability", "heat:nx=10", "--tau", "0.5", "--alpha", "1e-2", "--dt", "0.01"]
+    assert main(args) == 0
+    line = capsys.readouterr().out
+    out = tmp_path / "s.json"
+    assert main([*args, "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert len(data["eigenvalues"]) == 20  # 2 nx
+    shown = line.split("eigenvalues [")[1].split(", …")[0].split(", ")
+    assert len(shown) == 8 and "(20 in all, by decreasing modulus; --json has every one)" in line
+    moduli = sorted((abs(complex(*e)) if isinstance(e, list) else abs(e) for e in data["eigenvalues"]), reverse=True)
+    assert [abs(float(v)) for v in shown] == pytest.approx(moduli[:8], rel=1e-9)

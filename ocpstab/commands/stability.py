@@ -26,6 +26,9 @@ from ._common import (
 __all__ = ["METHODS", "register", "run", "stability_line", "stability_payload"]
 
 
+#: Eigenvalues printed on the summary line (the largest by modulus).
+SHOWN = 8
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "stability",
@@ -95,7 +98,10 @@ def _checked(args: argparse.Namespace, compute):
 
 def stability_line(payload: dict[str, Any], method: str, alpha: float, dt: float) -> str:
     """The human line of ``ocpstab stability``."""
-    eig = ", ".join(fmt_complex(pair) for pair in payload["eigenvalues"])
+    values = payload["eigenvalues"]
+    eig = ", ".join(fmt_complex(pair) for pair in values[:SHOWN])
+    if len(values) > SHOWN:  # a discretised PDE has thousands: the largest few, the rest in --json
+        eig += f", … ({len(values)} in all, by decreasing modulus; --json has every one)"
     return (
         f"{payload['model']} {method} {payload['scheme'].name} alpha={fmt_value(alpha)} dt={fmt_value(dt)}: "
         f"eigenvalues [{eig}], spectral radius {fmt_value(payload['spectral_radius'])}, "
