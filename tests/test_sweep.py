@@ -415,3 +415,23 @@ def test_read_error_of_the_resume_file_is_one_line_naming_it(reference, tmp_path
     monkeypatch.setattr(Path, "read_bytes", denied)
     assert main([*CLI, "--out", str(tmp_path), "--resume", "--no-progress"]) == 2
     _one_line_error(capsys, "cannot read", str(path), "Permission denied")
+
+
+def test_pool_workers_run_blas_on_one_thread():
+    """Each of the pool's processes shares the cores with the others: its BLAS gets one thread (threadpoolctl)."""
+    script = (
+        "import concurrent.futures as cf, multiprocessing as mp, os, threadpoolctl\n"
+        "from ocpstab.sweep._executors import limit_blas_threads\n"
+        "def threads():\n"
+        "    return [i['num_threads'] for i in threadpoolctl.threadpool_info() if i['user_api'] == 'blas']\n"
+        "if __name__ == '__main__':\n"
+        "    ctx = mp.get_context('fork')\n"
+        "    with cf.ProcessPoolExecutor(1, mp_context=ctx, initializer=limit_blas_threads) as ex:\n"
+        "        print(threads(), ex.submit(threads).result())\n"
+    )
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "2", "OMP_NUM_THREADS": "2"}
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    parent, worker = (ast.literal_eval(part + "]") for part in proc.stdout.strip().rstrip("]").split("] "))
+    assert parent and all(n == 2 for n in parent)  # the parent's BLAS as it was set
+    assert worker and all(n == 1 for n in worker)

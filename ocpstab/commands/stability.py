@@ -29,6 +29,7 @@ __all__ = ["METHODS", "register", "run", "stability_line", "stability_payload"]
 #: Eigenvalues printed on the summary line (the largest by modulus).
 SHOWN = 8
 
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "stability",

@@ -158,9 +158,28 @@ def start_watchdog(parent: int) -> threading.Thread:
     return thread
 
 
+#: The BLAS thread limit of a pool worker (kept referenced for the worker's life).
+_BLAS_LIMIT: Any = None
+
+
+def limit_blas_threads() -> None:
+    """Run this process's BLAS (OpenBLAS, MKL, …) on one thread.
+
+    A pool worker is one of `jobs` processes that already share the cores: a threaded BLAS in each
+    (forked workers inherit it) spins threads against the other workers.  On 2 cores a heat-model
+    sweep with 2 workers took 20 s with the default threads against 8.7 s with one
+    (benchmarks/bench_heat_sweep.py); the small matrices of the paper's models never start threads.
+    """
+    global _BLAS_LIMIT
+    from threadpoolctl import threadpool_limits
+
+    _BLAS_LIMIT = threadpool_limits(limits=1, user_api="blas")
+
+
 def _init_worker(parent: int, problem: Problem | None, factory: ProblemFactory | None, close: Sequence[int]) -> None:
-    """Pool initializer: die with the parent, leave Ctrl-C to it, drop its files, get the problem."""
+    """Pool initializer: die with the parent, leave Ctrl-C to it, drop its files, BLAS on one thread, the problem."""
     _die_with_parent(parent)
+    limit_blas_threads()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for fd in close:
         with contextlib.suppress(OSError):
