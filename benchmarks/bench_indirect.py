@@ -22,13 +22,11 @@ from __future__ import annotations
 import argparse
 import time
 
-import casadi as ca
 import numpy as np
-import scipy.sparse as sp
+from bench_rk import assemble as assemble_steps
 from scipy.sparse.linalg import spsolve
 
 import ocpstab
-from ocpstab._step import N_SCHEME_PARAMETERS, Layout, parameter_vector, step_functions
 from ocpstab.methods import _cache
 from ocpstab.models import jellyfish
 
@@ -41,30 +39,11 @@ def assemble(problem, N, dt, scheme, values):
     """The linear system A w = b of the jellyfish's discrete Euler–Lagrange equations, assembled with numpy.
 
     The unknowns are ocpstab's interleaved w = [z_0, u_1, z_1, …, u_N, z_N], z = (x, λ); the rows
-    are [x_0 − x0(p); r_1; …; r_N; λ_N − ∇φ(x_N)].  The per-step Jacobian with respect to the
-    window [z_{n−1}, u_n, z_n] and the residual at zero are taken once (the problem is linear),
-    then placed blockwise.
+    are [x_0 − x0(p); r_1; …; r_N; λ_N − ∇φ(x_N)]: the per-step Jacobian with respect to the window
+    [z_{n−1}, u_n, z_n] and the residual at zero are taken once (the problem is linear), then placed
+    blockwise (`bench_rk.assemble`, which serves every step).
     """
-    nx, nu = problem.nx, problem.nu
-    layout = Layout(2 * nx, nu, N)
-    nz, nc, n = layout.n_node, layout.n_block, layout.size
-    P = parameter_vector(problem, dt, scheme, values)
-    p = P[N_SCHEME_PARAMETERS:]
-    win = ca.SX.sym("window", layout.n_window)
-    r = step_functions(problem).euler_lagrange(win, P)
-    Jw, r0 = (np.array(v) for v in ca.Function("b", [win], [ca.jacobian(r, win), r])(np.zeros(layout.n_window)))
-    zN = ca.SX.sym("zN", nz)
-    term = zN[nx:] - problem.functions["dphi"](zN[:nx], p)
-    Jt, t0 = (np.array(v) for v in ca.Function("t", [zN], [ca.jacobian(term, zN), term])(np.zeros(nz)))
-    ii, jj = np.nonzero(Jw)
-    k = np.arange(N)[:, None]
-    ti, tj = np.nonzero(Jt)
-    rows = np.concatenate([np.arange(nx), (nx + k * nc + ii).ravel(), n - nx + ti])
-    cols = np.concatenate([np.arange(nx), (layout.window_offsets()[:, None] + jj).ravel(), n - nz + tj])
-    vals = np.concatenate([np.ones(nx), np.tile(Jw[ii, jj], N), Jt[ti, tj]])
-    A = sp.csc_matrix((vals, (rows, cols)), shape=(n, n))
-    x0 = np.asarray(problem.functions["x0"](p)).ravel()
-    b = np.concatenate([x0, np.tile(-r0.ravel(), N), -t0.ravel()])
+    A, b, _ = assemble_steps(problem, N, dt, scheme, values)
     return A, b
 
 
