@@ -8,6 +8,7 @@ transformed back to the grid.
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -481,3 +482,24 @@ def test_cli_bad_spec_is_one_line_exit_2():
     )
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "`nx`" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("method", ["indirect", "direct"])
+def test_cli_json_matches_the_fully_discrete_modes(method, capsys):
+    """``ocpstab solve heat:nx=20 ... --json -``, both methods: the per-mode discrete jellyfish to 1e-8."""
+    from ocpstab.cli import main
+
+    nx, tau, dt, alpha = 20, 0.5, 0.05, 1e-2
+    N, h = round(1 / dt), 1 / (nx + 1)
+    argv = ["solve", "heat:nx=20", "--method", method, "--tau", "0.5", "--alpha", str(alpha), "--dt", str(dt)]
+    assert main([*argv, "--json", "-"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    S, mu = basis(nx)
+    vt = S @ step_target(nx)
+    C, LJ, W = np.zeros((N + 1, nx)), np.zeros((N + 1, nx)), np.zeros((N, nx))
+    for k in range(nx):
+        C[:, k], LJ[:, k], W[:, k] = mode_indirect(mu[k], vt[k], alpha, dt, N, tau, tau)  # MP pairs with itself
+    assert data["success"] and data["status"] == "success"
+    assert close(np.array(data["x"]), C @ S, 1e-8)
+    assert close(np.array(data["u"]), W @ S, 1e-8)
+    assert close(np.array(data["lam"]), h * LJ @ S, 1e-8)
