@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from .._memo import ProblemMemo
 from .._step import TAU_STEP, Step, parameter_vector, step_for
 from ..errors import InputError
 from ..problem import Problem, check_dt, check_problem
@@ -207,6 +208,11 @@ def linearise_point(
     return _linearisation_of(jac, 2 * problem.nx, rational=_rational(problem, dt, scheme, values))
 
 
+#: The spectra of the last points asked for, per problem: a sweep asks twice for each point (the solve's
+#: dichotomy check, then the point's classification), and at PDE size each ask is two dense eigenproblems.
+_SPECTRA: ProblemMemo[tuple[np.ndarray, np.ndarray] | None] = ProblemMemo(16)
+
+
 def point_spectra(
     problem: Problem, dt: float, scheme: Scheme | RKScheme, values: Mapping[str, float]
 ) -> tuple[np.ndarray, np.ndarray] | None:
@@ -215,7 +221,16 @@ def point_spectra(
     The same numbers as ``linearise_point`` (the same solves, one step unbatched), for the check
     made on every solve; None when the model is not finite at the point or H_uu is singular.  A
     large τ-scheme step with τ_λ = τ takes its step eigenvalues from K's (`tau_eigenvalues`).
+    The last points' spectra are kept (copies are returned).
     """
+    key = (float(dt), scheme, tuple(sorted((k, float(v)) for k, v in values.items())))
+    found = _SPECTRA.get(problem, key, lambda: _point_spectra(problem, dt, scheme, values))[0]
+    return None if found is None else (found[0].copy(), found[1].copy())
+
+
+def _point_spectra(
+    problem: Problem, dt: float, scheme: Scheme | RKScheme, values: Mapping[str, float]
+) -> tuple[np.ndarray, np.ndarray] | None:
     nz = 2 * problem.nx
     jac = _zero_point(problem, dt, scheme, values)
     if jac.nonfinite()[0]:

@@ -9,6 +9,9 @@ from typing import Any
 
 import numpy as np
 
+from ..linear.linearise import point_spectra
+from ..linear.spectra import classifiable
+from ..linear.spectra import classify as classify_spectra
 from ..oscillation import oscillation_index
 from ..pipeline import solve
 from ..problem import Problem
@@ -53,7 +56,13 @@ def classify(method: str, problem: Problem, result: Result) -> dict[str, Any]:
     osc = oscillation_index(result)
     index = float(osc.value)
     observed_osc = bool(result.success and osc.oscillatory)
-    if problem.is_linear_quadratic:
+    spectra = point_spectra(problem, result.dt, result.pairing, result.params) if problem.is_linear_quadratic else None
+    if spectra is not None and classifiable(spectra[1], result.dt):
+        # the spectra the solve's dichotomy check took (kept by point_spectra), classified as `analyse` does
+        d, c = spectra
+        cl = classify_spectra(d, c, result.dt)
+        theory_osc, dich, rho = bool(cl.oscillatory), bool(cl.dichotomy_preserved), float(np.max(np.abs(d)))
+    elif problem.is_linear_quadratic:  # not finite there: `analyse` says why (an error record)
         rep = analyse(problem, result.dt, result.pairing, result.params)
         theory_osc, dich, rho = bool(rep.oscillatory), bool(rep.dichotomy_preserved), float(rep.spectral_radius)
     else:
