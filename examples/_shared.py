@@ -1,14 +1,12 @@
-"""Helpers shared by the example scripts: where figures go, and skipping cleanly.
+"""Helpers shared by the example scripts: where figures go.
 
 Every example saves its figures into one folder: the first command-line argument,
 else the environment variable ``OCPSTAB_EXAMPLES_OUT``, else
-``<temp>/ocpstab-examples-output``.  It prints ``figure: PATH`` for each figure and
-``skipped: REASON`` (exit status 0) when a part of ocpstab it needs is not there.
+``<temp>/ocpstab-examples-output``.  It prints ``figure: PATH`` for each figure.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import sys
 import tempfile
@@ -40,17 +38,6 @@ def save(fig, name: str) -> Path:
     path = save_figure(fig, output_dir() / name, dpi=110)
     print(f"figure: {path}")
     return path
-
-
-def require(module: str, issue: str) -> None:
-    """Exit cleanly (status 0, a ``skipped:`` line) when `module` cannot be imported."""
-    try:
-        found = importlib.util.find_spec(module) is not None
-    except ModuleNotFoundError:
-        found = False
-    if not found:
-        print(f"skipped: {module} is not available in this version of ocpstab ({issue})")
-        sys.exit(0)
 
 
 def reversals(y, rel_floor: float = 1e-6) -> int:

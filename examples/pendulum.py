@@ -1,44 +1,27 @@
 """The elastic inverted pendulum (paper Sec. 4, Fig. 4): x₁(t) for α = 1e-2, 1e-3, 1e-4.
 
 Solves the mid-point scheme at Δt = 0.2, indirect (rootfinder with continuation in α)
-and, when ``ocpstab.direct`` is there, direct (Ipopt), and prints for each α the
-status, the cost, the residual and the oscillation index of x₁ and u
-(:func:`ocpstab.oscillation.oscillation_index`; growing as α falls: smooth at 1e-2, a
-kink at 1e-3, oscillation at 1e-4).  Saves
-``pendulum.png``.
-
-Needs the pendulum model (issue 5); prints ``skipped: ...`` and exits 0 without it.
+and direct (Ipopt), and prints for each α the status, the cost, the residual and the
+oscillation index of x₁ and u (`ocpstab.oscillation.oscillation_index`; growing as α
+falls: smooth at 1e-2, a kink at 1e-3, oscillation at 1e-4).  Saves ``pendulum.png``.
 
 Run: ``python examples/pendulum.py [OUTPUT_DIR]``.
 """
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-
 from _shared import save
 
 import ocpstab
-from ocpstab.models import MODELS, load_model
+from ocpstab.models import load_model
 from ocpstab.oscillation import oscillation_index
 from ocpstab.plots import plt
-
-if "pendulum" not in MODELS:
-    print("skipped: the pendulum model is not available in this version of ocpstab (issue 5)")
-    sys.exit(0)
 
 
 def main() -> None:
     problem = load_model("pendulum")
     dt = 0.2
-    solvers = {"indirect": ocpstab.solve_indirect}
-    if importlib.util.find_spec("ocpstab.direct") is not None:
-        from ocpstab.direct import solve_direct
-
-        solvers["direct"] = solve_direct
-    else:
-        print("ocpstab.direct not available yet (issue 3): indirect only")
+    solvers = {"indirect": ocpstab.solve_indirect, "direct": ocpstab.solve_direct}
     fig, axes = plt.subplots(1, len(solvers), figsize=(5.5 * len(solvers), 4), squeeze=False, sharey=True)
     print(f"pendulum {problem.defaults}, MP, dt = {dt}")
     print(f"{'method':>8} {'alpha':>7} {'status':>16} {'cost':>12} {'residual':>9} {'osc x1':>7} {'osc u':>7}")
