@@ -104,6 +104,48 @@ def best(fn, reps):
     return min(times), out
 
 
+def build_seconds(transcribe, problem, N, scheme, repeat) -> float:
+    """Best of `repeat` builds of ``transcribe(problem, N, scheme=scheme)``, each from an empty cache."""
+    seconds = []
+    for _ in range(repeat):
+        _cache.clear()
+        t0 = time.perf_counter()
+        transcribe(problem, N, scheme=scheme)
+        seconds.append(time.perf_counter() - t0)
+    return min(seconds)
+
+
+def indirect_case(problem, N, dt, scheme, values, reps):
+    """(best solve seconds, spsolve seconds, max |x - x_spsolve|) of the indirect method."""
+    rs = [ocpstab.solve(problem, dt, scheme, values) for _ in range(reps)]
+    assert all(r.success for r in rs), rs[-1].message
+    Am, bv, layout = assemble(problem, N, dt, scheme, values)
+    spt, wsp = best(lambda: spsolve(Am, bv), reps)
+    nodes, _ = layout.unpack(wsp)
+    return min(r.solve_s for r in rs), spt, float(np.abs(nodes[:, : problem.nx] - rs[-1].x).max())
+
+
+def direct_case(problem, N, dt, scheme, values, reps):
+    """(best solve seconds, hand-written nlpsol seconds, max |x - x_hand|) of the direct method."""
+    ds = [ocpstab.solve(problem, dt, scheme, values, method="direct") for _ in range(reps)]
+    assert all(d.success for d in ds), ds[-1].message
+    s = scheme.stages
+    hand = hand_nlp(N, s)
+    P = parameter_vector(problem, dt, scheme, values)
+    hst, sol = best(lambda: hand(x0=0, p=P, lbg=0, ubg=0), reps)
+    assert hand.stats()["success"]
+    wh = np.asarray(sol["x"]).ravel()
+    vh = np.concatenate([wh[:1], wh[1:].reshape(N, 2 * s + 1)[:, -1]])
+    return min(d.solve_s for d in ds), hst, float(np.abs(vh - ds[-1].x[:, 0]).max())
+
+
+#: method -> (transcription, case, name of the baseline, its target ratio)
+CASES = {
+    "indirect": (ocpstab.transcribe_indirect, indirect_case, "spsolve", INDIRECT_RATIO),
+    "direct": (ocpstab.transcribe_direct, direct_case, "hand nlpsol", DIRECT_RATIO),
+}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--max-n", type=int, default=100_000)
@@ -120,67 +162,30 @@ def main() -> None:
     verdicts = []
     for name in args.schemes.split(","):
         scheme = as_scheme(name)
-        s = scheme.stages
         for N in (1_000, 10_000, 100_000):
             if N > args.max_n:
                 break
             dt = values["T"] / N
             reps = args.repeat if N >= 10_000 else 5 * args.repeat
-            # indirect
-            builds = []
-            for _ in range(args.repeat):
+            for method, (transcribe, case, baseline, target) in CASES.items():
+                build = build_seconds(transcribe, problem, N, scheme, args.repeat)
+                solve, base, dx = case(problem, N, dt, scheme, values, reps)
+                us = build / (N * scheme.stages) * 1e6
+                print(
+                    f"{scheme.name:>12} {N:>7} {method:>8} {build:>8.3f} {us:>8.2f} {solve:>8.4f} {base:>8.4f} "
+                    f"{solve / base:>6.2f} {dx:>8.1e}",
+                    flush=True,
+                )
+                if N == 100_000:
+                    verdicts.append(
+                        f"{scheme.name} {method} build at N = 1e5: {us:.1f} us/step/stage "
+                        f"(<= {BUILD_US_PER_STEP_STAGE:g})"
+                    )
+                if N >= 10_000:
+                    verdicts.append(
+                        f"{scheme.name} {method} solve/{baseline} at N = {N:.0e}: {solve / base:.2f}x (<= {target:g})"
+                    )
                 _cache.clear()
-                t0 = time.perf_counter()
-                ocpstab.transcribe_indirect(problem, N, scheme=scheme)
-                builds.append(time.perf_counter() - t0)
-            rs = [ocpstab.solve(problem, dt, scheme, values) for _ in range(reps)]
-            assert all(r.success for r in rs), rs[-1].message
-            solve = min(r.solve_s for r in rs)
-            Am, bv, layout = assemble(problem, N, dt, scheme, values)
-            spt, wsp = best(lambda Am=Am, bv=bv: spsolve(Am, bv), reps)
-            nodes, _ = layout.unpack(wsp)
-            dx = float(np.abs(nodes[:, : problem.nx] - rs[-1].x).max())
-            build = min(builds)
-            us = build / (N * s) * 1e6
-            print(
-                f"{scheme.name:>12} {N:>7} {'indirect':>8} {build:>8.3f} {us:>8.2f} {solve:>8.4f} {spt:>8.4f} "
-                f"{solve / spt:>6.2f} {dx:>8.1e}",
-                flush=True,
-            )
-            if N == 100_000:
-                verdicts.append(f"{scheme.name} indirect build at N = 1e5: {us:.1f} us/step/stage (<= 10)")
-            if N >= 10_000:
-                verdicts.append(f"{scheme.name} indirect solve/spsolve at N = {N:.0e}: {solve / spt:.2f}x (<= 2)")
-            _cache.clear()
-            # direct
-            builds = []
-            for _ in range(args.repeat):
-                _cache.clear()
-                t0 = time.perf_counter()
-                ocpstab.transcribe_direct(problem, N, scheme=scheme)
-                builds.append(time.perf_counter() - t0)
-            ds = [ocpstab.solve(problem, dt, scheme, values, method="direct") for _ in range(reps)]
-            assert all(d.success for d in ds), ds[-1].message
-            dsolve = min(d.solve_s for d in ds)
-            hand = hand_nlp(N, s)
-            P = parameter_vector(problem, dt, scheme, values)
-            hst, sol = best(lambda hand=hand, P=P: hand(x0=0, p=P, lbg=0, ubg=0), reps)
-            assert hand.stats()["success"]
-            wh = np.asarray(sol["x"]).ravel()
-            vh = np.concatenate([wh[:1], wh[1:].reshape(N, 2 * s + 1)[:, -1]])
-            ddx = float(np.abs(vh - ds[-1].x[:, 0]).max())
-            build = min(builds)
-            us = build / (N * s) * 1e6
-            print(
-                f"{scheme.name:>12} {N:>7} {'direct':>8} {build:>8.3f} {us:>8.2f} {dsolve:>8.4f} {hst:>8.4f} "
-                f"{dsolve / hst:>6.2f} {ddx:>8.1e}",
-                flush=True,
-            )
-            if N == 100_000:
-                verdicts.append(f"{scheme.name} direct build at N = 1e5: {us:.1f} us/step/stage (<= 10)")
-            if N >= 10_000:
-                verdicts.append(f"{scheme.name} direct solve/hand nlpsol at N = {N:.0e}: {dsolve / hst:.2f}x (<= 1.5)")
-            _cache.clear()
     for v in verdicts:
         print(v)
 
