@@ -362,7 +362,7 @@ def _result(
     # eliminated-control analysis: nothing to judge, so no flag
     if verdict is True:
         return result
-    node_controls = getattr(result.pairing, "node_controls", False)
+    node_controls = result.pairing.node_controls
     if verdict is None and (status is not Status.SUCCESS or not problem.control_regular or node_controls):
         return replace(result, stats={**stats, "dichotomy": reason}) if node_controls else result
     flag = Status.DICHOTOMY_LOST if verdict is False else Status.DICHOTOMY_UNKNOWN

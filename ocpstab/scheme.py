@@ -108,6 +108,8 @@ class Scheme:
     kind = "tau"
     #: The τ-scheme's one stage is written through the nodes (x_{n−τ}).
     stages = 1
+    #: Its control is per step (no controls at the nodes, see `RKScheme`).
+    node_controls = False
 
     def coefficients(self) -> np.ndarray:
         """The scheme's entries of the parameter vector P = [Δt, τ, τ_λ, p]: [τ, τ_λ]."""

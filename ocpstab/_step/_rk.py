@@ -130,6 +130,9 @@ class RKStep:
 
     stages: int
 
+    #: The stage controls are the steps' local unknowns (`NodeStep` shares them at the nodes).
+    shared_controls = False
+
     @property
     def key(self) -> tuple:
         """Identifies the build: one per problem, N and s serves every s-stage tableau pair."""

@@ -81,6 +81,9 @@ class TauStep:
 
     stages: int = 1
 
+    #: The controls are the steps' local unknowns (`NodeStep` shares them at the nodes).
+    shared_controls = False
+
     @property
     def key(self) -> tuple:
         """Identifies the build (one per problem and N serves every τ)."""

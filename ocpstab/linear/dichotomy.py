@@ -103,7 +103,7 @@ def dichotomy_verdict(problem: Problem, result: Result) -> tuple[bool | None, st
     problem = check_problem(problem)
     if not isinstance(result, Result):
         raise InputError(f"`result` must be an ocpstab.Result, got {type(result).__name__}")
-    if getattr(result.pairing, "node_controls", False):
+    if result.pairing.node_controls:
         # node controls couple two steps through the shared control: no one-step map on (x, λ) to judge
         # (the jellyfish's pencil keeps a reciprocal pair off the unit circle, docs/theory-rk.md)
         return None, "not judged: node controls have no one-step map on (x, lambda)"

@@ -177,7 +177,7 @@ class DirectTranscription:
     def parts(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """x (N+1, nx), u (N s, nu, one row per stage) and the stage states (N s, nx; None for a τ-scheme)."""
         nodes, local = self.layout.unpack(w)
-        if getattr(self.step, "shared_controls", False):
+        if self.step.shared_controls:
             return self.step.direct_split(self.problem, nodes, local)
         u, stage_x = self.step.direct_parts(self.problem, local)
         return nodes, u, stage_x
@@ -316,7 +316,7 @@ class Direct(Method):
             if start.vector.size != tr.size:
                 raise InputError(f"`guess` vector must have {tr.size} entries for N = {tr.N}, got {start.vector.size}")
             return start.vector, None
-        if getattr(tr.step, "shared_controls", False):
+        if tr.step.shared_controls:
             w0 = tr.pack(*tr.step.direct_start(tr.problem, P, start.x, start.u))
         else:
             w0 = tr.pack(start.x, tr.step.direct_local(tr.problem, P, start.x, start.u))
@@ -419,7 +419,7 @@ class Direct(Method):
 
 def _control_index(problem: Problem, layout: Layout, step: Step) -> np.ndarray:
     """Position in w of each control, (N s, nu), one row per stage (a shared node control twice)."""
-    if getattr(step, "shared_controls", False):
+    if step.shared_controls:
         return step.control_index(problem, layout)
     return (layout.window_offsets()[:, None, None] + step.control_offsets(problem)[None]).reshape(-1, problem.nu)
 

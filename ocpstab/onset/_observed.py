@@ -198,7 +198,7 @@ def observed_onset(
     theory_alpha = None
     pairing = m.pairing(scheme)
     # node controls couple two steps: there is no one-step transfer matrix to take the theory from
-    no_theory = getattr(pairing, "node_controls", False)
+    no_theory = pairing.node_controls
     if theory and problem.is_linear_quadratic and not no_theory:
         theory_alpha = theoretical_onset(problem, dt, pairing, values, alpha_range=(lo, hi)).alpha
     errors: list[str] = []
