@@ -10,8 +10,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "reproduce",
         help="regenerate the paper's figures, data and REPORT.md",
-        description="Regenerate every figure and number of the paper (Figs. 1-4, the pendulum onset study, their "
-        "data and REPORT.md) into one folder; about 20 s on 2 cores.",
+        description="Regenerate every figure and number of the paper (Figs. 1-4, the pendulum onset study) and of "
+        "the toolkit's own sections (control bounds, Runge-Kutta schemes, the heat equation), their data and "
+        "REPORT.md into one folder; about 40 s on 2 cores.",
     )
     p.add_argument(
         "--out", "-o", default="ocpstab-results", metavar="DIR", help="output folder (default: ./ocpstab-results)"

@@ -1,4 +1,4 @@
-"""The paper reproduction (``ocpstab reproduce``): Figs. 1-4, their data, REPORT.md and MANIFEST.json.
+"""The paper reproduction (``ocpstab reproduce``): Figs. 1-5, the Runge–Kutta and heat sections, the REPORT.
 
 Built on the public API only.  The modules:
 
