@@ -147,12 +147,20 @@ def map_blocks(fn: ca.Function, N: int, columns: list, constants: list) -> list:
         The outputs of `fn`, each (n_out, N).
     """
     q, r = divmod(N, BLOCK)
+    shared = list(range(len(columns), len(columns) + len(constants)))  # not repeated per step
+
+    def mapped(f: ca.Function, n: int) -> ca.Function:
+        return f.map("map", "serial", n, shared, [])
+
+    def cols(a: int, b: int) -> list:
+        return list(columns) if (a, b) == (0, N) else [c[:, a:b] for c in columns]
+
     pieces = []
     if q:
-        block = fn.map(BLOCK).expand() if BLOCK > 1 else fn
-        pieces.append(block.map(q)(*[c[:, : q * BLOCK] for c in columns], *constants))
+        block = mapped(fn, BLOCK).expand() if BLOCK > 1 else fn
+        pieces.append(mapped(block, q)(*cols(0, q * BLOCK), *constants))
     if r:
-        pieces.append(fn.map(r).expand()(*[c[:, q * BLOCK :] for c in columns], *constants))
+        pieces.append(mapped(fn, r).expand()(*cols(q * BLOCK, N), *constants))
     pieces = [list(p) if isinstance(p, (list, tuple)) else [p] for p in pieces]
     if len(pieces) == 1:
         return pieces[0]
