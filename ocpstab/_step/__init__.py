@@ -65,7 +65,6 @@ from ._layout import BLOCK as BLOCK
 from ._layout import Layout as Layout
 from ._layout import StepFunctions as StepFunctions
 from ._layout import map_blocks as map_blocks
-from ._layout import map_nested as map_nested
 from ._nodes import NodeStep as NodeStep
 from ._rk import RKStep as RKStep
 from ._tau import N_SCHEME_PARAMETERS as N_SCHEME_PARAMETERS
@@ -84,7 +83,6 @@ __all__ = [
     "StepFunctions",
     "TauStep",
     "map_blocks",
-    "map_nested",
     "model_parameters",
     "multipliers_from_nodal",
     "parameter_vector",

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -117,19 +116,6 @@ def cached_step(problem: Problem, key: tuple, build: Callable[[], StepFunctions]
 
 
 # ---------------------------------------------------------------------- mapping over the steps
-def map_nested(fun: ca.Function, N: int, reduce_in: list[int]) -> ca.Function:
-    """`fun` mapped over N steps as two nested serial maps (cheaper to build than one flat map).
-
-    `reduce_in` lists the inputs shared by every step (not repeated column by column).
-    """
-    a = max(1, int(math.sqrt(N)))
-    while N % a:
-        a -= 1
-    if a == 1 or a == N:
-        return fun.map("steps", "serial", N, reduce_in, [])
-    return fun.map("inner", "serial", a, reduce_in, []).map("steps", "serial", N // a, reduce_in, [])
-
-
 #: Steps per expanded block of `map_blocks`.
 BLOCK = 16
 
@@ -137,7 +123,9 @@ BLOCK = 16
 def map_blocks(fn: ca.Function, N: int, columns: list, constants: list) -> list:
     """Evaluate the per-step `fn` over N steps in blocks of `BLOCK` expanded steps.
 
-    `columns` are (n, N) MX inputs, `constants` are shared by every step.  The per-step Function is
+    `columns` are (n, N) MX inputs; `constants` are shared by every step and passed once (reduced
+    inputs of the maps: repeating P over N columns, then summing it back in the reverse derivative, cost
+    half of the direct build at N = 1e5).  The per-step Function is
     mapped over BLOCK steps and expanded to SX, then mapped over the blocks in MX (the remainder is
     one more expanded block), which amortises the per-call overhead of a mapped evaluation.
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .._step import TAU_STEP, Layout, Step, map_nested, model_parameters
+from .._step import TAU_STEP, Layout, Step, map_blocks, model_parameters
 from ..problem import Problem
 from ._rootfinders import fill_reducing_order
 
@@ -79,9 +79,11 @@ def system(problem: Problem, layout: Layout, step: Step = TAU_STEP, amd: bool = 
     P = ca.MX.sym("P", Ps.numel())
     p = model_parameters(problem, P)
 
-    def evaluated(wn: ca.MX) -> tuple[ca.MX, ca.MX]:
+    Z = layout.windows(w)  # built once: every map on w reads it
+
+    def evaluated(wn: ca.MX, windows: ca.MX) -> tuple[ca.MX, ca.MX]:
         """The Jacobian's nonzeros (in the triplet order below) and the residual at the natural unknowns `wn`."""
-        Jv, R = map_nested(step_jac, N, [1])(layout.windows(wn), P)
+        Jv, R = map_blocks(step_jac, N, [windows], [P])
         Jtv, gt = term_fun(wn[n - nz :], P)
         g = ca.vertcat(wn[:nx] - problem.functions["x0"](p), ca.vec(R), gt)
         return ca.vertcat(ca.MX.ones(nx), ca.vec(Jv), Jtv), g
@@ -105,20 +107,21 @@ def system(problem: Problem, layout: Layout, step: Step = TAU_STEP, amd: bool = 
         position = np.empty(n, dtype=np.int64)
         position[order] = np.arange(n)  # w = w_root[position], w_root = w[order]
         w_root = ca.MX.sym("w", n)
-        values, g = evaluated(w_root[position.tolist()])
+        w_natural = w_root[position.tolist()]
+        values, g = evaluated(w_natural, layout.windows(w_natural))
         g = g[order.tolist()]
         sparsity, sorted_nz = pattern(position[rows], position[cols])
         root_residual = ca.Function("G", [w_root, P], [g], ["w", "P"], ["g"])
         G = ca.Function("G", [w, P], [root_residual(w[order.tolist()], P)[position.tolist()]], ["w", "P"], ["g"])
     else:
         order, w_root = None, w
-        values, g = evaluated(w)
+        values, g = evaluated(w, Z)
         G = root_residual = ca.Function("G", [w, P], [g], ["w", "P"], ["g"])
     J = ca.sparsity_cast(values[sorted_nz.tolist()], sparsity)
     jac = ca.Function("jac_g_w", [w_root, P], [J, g], ["w", "P"], ["J", "g"])
 
     # the discrete cost: the steps' running costs and the terminal cost
-    costs = map_nested(steps.running_cost, N, [1])(layout.windows(w), P)
+    (costs,) = map_blocks(steps.running_cost, N, [Z], [P])
     cost = ca.Function("cost", [w, P], [ca.sum2(costs) + problem.functions["phi"](w[n - nz : n - nz + nx], p)])
-    hu = ca.Function("control_gradient", [w, P], [map_nested(steps.control_gradient, N, [1])(layout.windows(w), P)])
+    hu = ca.Function("control_gradient", [w, P], [map_blocks(steps.control_gradient, N, [Z], [P])[0]])
     return System(G, cost, hu, root_residual, jac, order)

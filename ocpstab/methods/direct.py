@@ -228,11 +228,9 @@ def _transcribe(problem: Problem, N: int, ipopt_options: dict, step: Step = TAU_
     derivatives = derivative_functions(problem, layout, w, P, step)
     lam_g = ca.MX.sym("lam_g", g.numel())
     lam_x = ca.MX.sym("lam_x", layout.size)
-    # ∇f + (∂g/∂w)ᵀ λ_g + λ_x from the assembled per-step derivatives (AD of the mapped graph costs a
-    # quarter of the build at large N)
-    _, grad_f = derivatives[0](w, P)
-    _, jac_g = derivatives[1](w, P)
-    grad = grad_f + ca.mtimes(jac_g.T, lam_g) + lam_x
+    # ∇ℒ by CasADi's reverse-mode AD of the NLP graph, independent of the assembled derivatives Ipopt uses
+    # (and quicker to evaluate than them)
+    grad = ca.gradient(J + ca.dot(lam_g, g) + ca.dot(lam_x, w), w)
     kkt = ca.Function("kkt", [w, lam_g, lam_x, P], [g, grad], ["w", "lam_g", "lam_x", "P"], ["g", "grad_lagrangian"])
     mu = -ca.reshape(lam_g[nx:], nc, N)
     (lam_prev,) = map_blocks(steps.nodal, N, [Z, mu], [P])
