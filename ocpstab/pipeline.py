@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from ._step import TAU_STEP, model_parameters, parameter_vector, step_for
+from ._step import model_parameters, parameter_vector, step_for
 from .closed_form import closed_form_comparison
 from .errors import InputError
 from .linear.dichotomy import dichotomy_verdict
@@ -130,14 +130,16 @@ def transcribe(
     """The built transcription of `problem` at N steps for `method` (from the one cache).
 
     `scheme` picks the step: None (default) or any τ-scheme builds the τ-step, which serves every τ;
-    an s-stage scheme the s-stage step, which serves every s-stage tableau.
+    an s-stage scheme the s-stage step, which serves every s-stage tableau.  A transcription whose
+    solve is estimated above the memory cap is refused, as the solve would be (`check_memory`).
     """
     problem = check_problem(problem)
     if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or not 1 <= N <= MAX_STEPS:
         raise InputError(f"`N` must be an integer ≥ 1 (at most {MAX_STEPS:.0e}), got {N!r}")
     m = method_for(method)
-    step = TAU_STEP if scheme is None else step_for(m.check_scheme(as_scheme(scheme)))
-    return cached_transcription(m, problem, int(N), step)[0]
+    scheme = MP if scheme is None else m.check_scheme(as_scheme(scheme))
+    check_memory(problem, m, int(N), scheme)  # as a solve would: nothing is built above the cap
+    return cached_transcription(m, problem, int(N), step_for(scheme))[0]
 
 
 # ---------------------------------------------------------------------- the size cap

@@ -81,6 +81,17 @@ def test_a_lowered_cap_refuses_a_small_solve_and_a_solve_under_it_runs(monkeypat
     assert r.success, r.message
 
 
+def test_a_transcription_above_the_cap_is_refused_before_it_is_built(monkeypatch):
+    problem = load_model("heat:nx=8")
+    estimate = memory_estimate(problem, Direct(), 50)
+    monkeypatch.setenv("OCPSTAB_MEMORY_CAP", str(int(estimate) - 1))
+    with pytest.raises(InputError, match=r"the direct solve .* above the cap"):
+        ocpstab.transcribe_direct(problem, 50)
+    assert not is_cached(Direct(), problem, 50)
+    monkeypatch.setenv("OCPSTAB_MEMORY_CAP", str(int(estimate) + 1))
+    assert ocpstab.transcribe_direct(problem, 50).N == 50
+
+
 def test_the_advice_names_the_other_method_when_it_fits(monkeypatch):
     problem = load_model("heat:nx=100")
     N = 400

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from .._format import fmt_value
-from .._io import check_output
+from .._io import check_output, render_json, write_files
 from ..errors import InputError
 from ..models import load_model
 from ..plots import check_figure_output, render_figure
@@ -250,6 +250,18 @@ def figure_bytes(fig: Any, path: str, **kwargs: Any) -> bytes:
         return render_figure(fig, path, "--plot", **kwargs)
     finally:
         plt.close(fig)
+
+
+def write_outputs(args: argparse.Namespace, document: Mapping[str, Any], figure: Callable[[], Any]) -> None:
+    """Write ``--json`` (`document`) and ``--plot`` (`figure()`, made only when asked) together, or neither."""
+    outputs = []
+    if args.json is not None:
+        outputs.append((args.json, render_json(document), "--json"))
+    if args.plot is not None:
+        with quiet_stdout():
+            fig = figure()
+        outputs.append((args.plot, figure_bytes(fig, args.plot, dpi=120), "--plot"))
+    write_files(outputs)
 
 
 def _check_names(problem: Problem, overrides: dict[str, float]) -> None:

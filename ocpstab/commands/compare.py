@@ -5,17 +5,16 @@ from __future__ import annotations
 import argparse
 
 from .._format import fmt_error, fmt_value
-from .._io import render_json, write_files
 from ._common import (
     add_json_argument,
     add_model_argument,
     add_plot_argument,
     add_point_arguments,
     check_outputs,
-    figure_bytes,
     quiet_stdout,
     resolve_point,
     say,
+    write_outputs,
 )
 from .solve import warn_exact
 
@@ -45,14 +44,7 @@ def run(args: argparse.Namespace) -> int:
     with quiet_stdout():
         c = compare(point.problem, point.dt, point.scheme, point.values)
     document = c.to_dict()
-    outputs = []
-    if args.json is not None:
-        outputs.append((args.json, render_json(document), "--json"))
-    if args.plot is not None:
-        with quiet_stdout():
-            fig = c.plot(point.problem)
-        outputs.append((args.plot, figure_bytes(fig, args.plot, dpi=120), "--plot"))
-    write_files(outputs)
+    write_outputs(args, document, lambda: c.plot(point.problem))
     warn_exact(args, document["indirect"], document["direct"])
     if args.json is None:
         for r in (c.indirect, c.direct):

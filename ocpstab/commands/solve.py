@@ -7,7 +7,6 @@ from collections.abc import Mapping
 from typing import Any
 
 from .._format import fmt_error, fmt_seconds, fmt_value
-from .._io import render_json, write_files
 from ..errors import InputError
 from ..problem import Problem
 from ..result import Result
@@ -21,12 +20,12 @@ from ._common import (
     add_point_arguments,
     check_outputs,
     direct_scheme,
-    figure_bytes,
     nonempty,
     quiet_stdout,
     resolve_point,
     say,
     warn,
+    write_outputs,
 )
 
 __all__ = ["METHODS", "register", "result_line", "result_payload", "run", "solve_point", "warn_exact"]
@@ -109,14 +108,7 @@ def run(args: argparse.Namespace) -> int:
     check_outputs(args)
     result = solve_point(args.method, point.problem, point.dt, point.scheme, point.values, args.solver, args)
     payload = result.to_dict()
-    outputs = []
-    if args.json is not None:
-        outputs.append((args.json, render_json(payload), "--json"))
-    if args.plot is not None:
-        with quiet_stdout():
-            fig = result.plot(point.problem)
-        outputs.append((args.plot, figure_bytes(fig, args.plot, dpi=120), "--plot"))
-    write_files(outputs)
+    write_outputs(args, payload, lambda: result.plot(point.problem))
     warn_exact(args, payload)
     if args.json is None:
         say(args, result_line(result))
