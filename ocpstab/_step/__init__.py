@@ -64,6 +64,7 @@ from ..scheme import RKScheme, Scheme
 from ._layout import BLOCK as BLOCK
 from ._layout import Layout as Layout
 from ._layout import StepFunctions as StepFunctions
+from ._layout import flat as flat
 from ._layout import map_blocks as map_blocks
 from ._nodes import NodeStep as NodeStep
 from ._rk import RKStep as RKStep
@@ -82,6 +83,7 @@ __all__ = [
     "Step",
     "StepFunctions",
     "TauStep",
+    "flat",
     "map_blocks",
     "model_parameters",
     "multipliers_from_nodal",

@@ -19,7 +19,7 @@ from collections.abc import Callable
 import casadi as ca
 import numpy as np
 
-from .._step import TAU_STEP, Layout, Step, map_blocks, model_parameters
+from .._step import TAU_STEP, Layout, Step, flat, map_blocks, model_parameters
 from ..problem import Problem
 
 __all__ = ["derivative_functions"]
@@ -115,18 +115,18 @@ def derivative_functions(
     gr = np.array(grad_loc.sparsity().get_triplet()[0], dtype=np.int64)
     rows = np.concatenate([(offset[:, None] + gr[None, :]).ravel(), xo + np.arange(nx)])
     sp_g, to_g = _scatter(rows, np.zeros_like(rows), (nw, 1))
-    grad = to_g(ca.vertcat(ca.vec(grads), dphi))
+    grad = to_g(ca.vertcat(flat(grads), dphi))
     grad_f = ca.Function("nlp_grad_f", [w, P], [f, ca.densify(ca.MX(sp_g, grad))], ["x", "p"], ["f", "grad_f_x"])
 
     # ---------------- constraints and Jacobian
     x0 = problem.functions["x0"](p)
-    g = ca.vertcat(w[:nx] - x0, ca.vec(G))
+    g = ca.vertcat(w[:nx] - x0, flat(G))
     jsp = jac_loc.sparsity()
     jr, jc = np.array(jsp.get_triplet()[0], dtype=np.int64), np.array(jsp.get_triplet()[1], dtype=np.int64)
     rows = np.concatenate([np.arange(nx), (nx + steps[:, None] * nc + jr[None, :]).ravel()])
     cols = np.concatenate([np.arange(nx), (offset[:, None] + jc[None, :]).ravel()])
     sp_j, to_j = _scatter(rows, cols, (ng, nw))
-    jvals = to_j(ca.vertcat(ca.DM.ones(nx), ca.vec(jnz)))
+    jvals = to_j(ca.vertcat(ca.DM.ones(nx), flat(jnz)))
     jac_g = ca.Function("nlp_jac_g", [w, P], [g, ca.MX(sp_j, jvals)], ["x", "p"], ["g", "jac_g_x"])
 
     # ---------------- Hessian of the Lagrangian (upper triangle)
@@ -139,7 +139,7 @@ def derivative_functions(
     rows = np.concatenate([(offset[:, None] + hr[None, :]).ravel(), xo + tr_])
     cols = np.concatenate([(offset[:, None] + hc[None, :]).ravel(), xo + tc_])
     sp_h, to_h = _scatter(rows, cols, (nw, nw))
-    hvals = to_h(ca.vertcat(ca.vec(hnz), lamf * tvals))
+    hvals = to_h(ca.vertcat(flat(hnz), lamf * tvals))
     hess_lag = ca.Function(
         "nlp_hess_l", [w, P, lamf, lamg], [ca.MX(sp_h, hvals)], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
     )

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .._step import TAU_STEP, Layout, Step, map_blocks, model_parameters
+from .._step import TAU_STEP, Layout, Step, flat, map_blocks, model_parameters
 from ..problem import Problem
 from ._rootfinders import fill_reducing_order
 
@@ -85,8 +85,8 @@ def system(problem: Problem, layout: Layout, step: Step = TAU_STEP, amd: bool = 
         """The Jacobian's nonzeros (in the triplet order below) and the residual at the natural unknowns `wn`."""
         Jv, R = map_blocks(step_jac, N, [windows], [P])
         Jtv, gt = term_fun(wn[n - nz :], P)
-        g = ca.vertcat(wn[:nx] - problem.functions["x0"](p), ca.vec(R), gt)
-        return ca.vertcat(ca.MX.ones(nx), ca.vec(Jv), Jtv), g
+        g = ca.vertcat(wn[:nx] - problem.functions["x0"](p), flat(R), gt)
+        return ca.vertcat(ca.MX.ones(nx), flat(Jv), Jtv), g
 
     rb, cb = (np.asarray(v) for v in spb.get_triplet())
     rt, ct = (np.asarray(v) for v in spt.get_triplet())

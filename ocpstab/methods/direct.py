@@ -87,7 +87,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .._step import TAU_STEP, Layout, Step, map_blocks, model_parameters, parameter_vector
+from .._step import TAU_STEP, Layout, Step, flat, map_blocks, model_parameters, parameter_vector
 from ..errors import InputError
 from ..problem import Problem
 from ..scheme import RKScheme, Scheme, as_scheme
@@ -223,7 +223,7 @@ def _transcribe(problem: Problem, N: int, ipopt_options: dict, step: Step = TAU_
     Z = layout.windows(w)
     G, Lrow = map_blocks(steps.state, N, [Z], [P])
     xN = w[layout.size - layout.n_node : layout.size - layout.n_node + nx]  # the last node is (x_N, …)
-    g = ca.vertcat(w[:nx] - problem.functions["x0"](p), ca.vec(G))
+    g = ca.vertcat(w[:nx] - problem.functions["x0"](p), flat(G))
     J = ca.sum2(Lrow) + problem.functions["phi"](xN, p)
     derivatives = derivative_functions(problem, layout, w, P, step)
     lam_g = ca.MX.sym("lam_g", g.numel())
