@@ -101,6 +101,14 @@ def main() -> None:
             break
         dt = 10.0 / N
         P = np.concatenate([[dt, 0.5, 0.5], p])
+        variants = [("structured", True, False)]
+        if args.variants and N <= args.variants_max_n:
+            variants += [("nlpsol AD", False, False), ("expand=True", False, True)]
+        # ocpstab first: the hand-written NLP at N = 1e5 is a large SX graph that, alive, slows the builds after it
+        measured = [
+            (name, *_ocpstab(problem, N, dt, values, args.repeat, structured, expand))
+            for name, structured, expand in variants
+        ]
         hand_builds = []
         for _ in range(1 if N >= 100_000 else args.repeat):  # ~20 s each at N = 1e5: timed once
             t0 = time.perf_counter()
@@ -115,11 +123,8 @@ def main() -> None:
         assert hand.stats()["success"]
         hand_solve = min(times)
         v_hand = np.asarray(sol["x"]).ravel()[: N + 1]
-        variants = [("structured", True, False)]
-        if args.variants and N <= args.variants_max_n:
-            variants += [("nlpsol AD", False, False), ("expand=True", False, True)]
-        for name, structured, expand in variants:
-            build, solve, r = _ocpstab(problem, N, dt, values, args.repeat, structured, expand)
+        del hand, sol  # not alive during the next N's builds
+        for name, build, solve, r in measured:
             dv = float(np.abs(r.x[:, 0] - v_hand).max())
             print(
                 f"{N:>7} {name:>16} {build:>8.3f} {solve:>8.4f} {hand_build:>10.3f} {hand_solve:>10.4f} "
