@@ -383,10 +383,14 @@ def write_json(path: str | os.PathLike, obj: Any) -> Path | None:
     return write_files([(path, render_json(obj), None)])[0]
 
 
-def ensure_writable_dir(path: str | os.PathLike, argument: str = "--out") -> Path:
-    """Create the folder if needed and check that files can be written in it, before any work."""
+#: How an output folder is named in errors: the Python argument and the command-line option.
+OUT = "`out` (--out)"
+
+
+def ensure_writable_dir(path: str | os.PathLike, argument: str = OUT) -> Path:
+    """Create the folder if needed and check that it can be written in, before any work; errors name `argument`."""
     if not str(path).strip():
-        raise InputError(f"`{argument}` expects a folder name, got {str(path)!r}")
+        raise InputError(f"{argument} expects a folder name, got {str(path)!r}")
     folder = Path(path)
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -395,7 +399,7 @@ def ensure_writable_dir(path: str | os.PathLike, argument: str = "--out") -> Pat
             os.close(fd)
             os.unlink(probe)
     except FileExistsError:
-        raise InputError(f"`{argument}` {str(folder)!r} exists and is not a folder") from None
+        raise InputError(f"{argument} {str(folder)!r} exists and is not a folder") from None
     except OSError as exc:
-        raise InputError(f"`{argument}` {str(folder)!r} cannot be written: {exc.strerror}") from None
+        raise InputError(f"{argument} {str(folder)!r} cannot be written: {exc.strerror}") from None
     return folder

@@ -202,7 +202,7 @@ def test_bad_solve_argument(jelly, case):
         (lambda p: as_scheme("0.5.1"), "`tau`"),
         (lambda p: p.values({"T": -1.0}), "`T`"),
         (lambda p: ocpstab.quadratic_cost(p.x, p.u, np.eye(2), np.eye(1), [0.0], 1.0), "`R` must have shape (1, 1)"),
-        (lambda p: ensure_writable_dir(ROOT / "README.md" / "sub"), "`--out`"),
+        (lambda p: ensure_writable_dir(ROOT / "README.md" / "sub"), "`out` (--out)"),
     ],
     ids=["N zero", "N float", "tau_costate", "tau text", "T negative", "R shape", "out under a file"],
 )

@@ -322,7 +322,7 @@ def test_api_writers_keep_modes_too(tmp_path):
     assert stat.S_IMODE(target.stat().st_mode) == 0o600
     with pytest.raises(InputError, match="expects a file name"):
         write_json("", {})
-    with pytest.raises(InputError, match="`--out` expects a folder name"):
+    with pytest.raises(InputError, match=r"`out` \(--out\) expects a folder name"):
         _io.ensure_writable_dir("")
 
 

@@ -286,7 +286,7 @@ def test_jobs_are_capped_by_the_work_and_the_cpus():
 
 
 def test_empty_out_is_refused(capsys, tmp_path, monkeypatch):
-    with pytest.raises(InputError, match="`--out` must name a folder"):
+    with pytest.raises(InputError, match=r"`out` \(--out\) must name a folder"):
         run_sweep(JELLY, **SMALL, out="")
     monkeypatch.chdir(tmp_path)
     assert main([*CLI, "--out", ""]) == 2

@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from ocpstab import InputError
-from ocpstab._io import atomic_write, ensure_writable_dir, write_json
+from ocpstab._io import OUT, atomic_write, ensure_writable_dir, write_json
 
 __all__ = ["MANIFEST", "TAG", "Staging", "new_run_id", "recover", "verify"]
 
@@ -282,7 +282,7 @@ class Staging:
         self._fd: int | None = None
 
     @classmethod
-    def create(cls, out: str | os.PathLike, stems: Sequence[str], argument: str = "--out") -> Staging:
+    def create(cls, out: str | os.PathLike, stems: Sequence[str], argument: str = OUT) -> Staging:
         """Clean up after killed runs, check `out` can be written, and make a locked staging folder.
 
         Raises

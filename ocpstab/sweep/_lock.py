@@ -6,6 +6,7 @@ import errno
 import os
 from pathlib import Path
 
+from .._io import OUT
 from ..errors import InputError
 
 __all__ = ["LOCK_NAME", "FolderLock"]
@@ -44,8 +45,8 @@ class FolderLock:
                 if exc.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
                     by = f" (process {owner})" if owner else ""
                     raise InputError(
-                        f"`--out` {str(self.path.parent)!r} is in use by another sweep{by}; "
-                        "wait for it to end or choose another --out"
+                        f"{OUT} {str(self.path.parent)!r} is in use by another sweep{by}; "
+                        "wait for it to end or choose another folder"
                     ) from None
                 if exc.errno in (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL):
                     self.note = (

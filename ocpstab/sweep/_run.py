@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import ensure_writable_dir
+from .._io import OUT, ensure_writable_dir
 from ..errors import InputError
 from ..problem import Problem
 from ._executors import ProblemFactory, check_jobs, check_scheduler, effective_jobs, open_executor
@@ -188,10 +188,10 @@ def run_sweep(
     hooks = _Hooks(progress, on_record, plot)
     if out is None:
         if resume:
-            raise InputError("`resume` needs an output folder (`--out`)")
+            raise InputError(f"`resume` (--resume) needs an output folder, {OUT}")
         return _run(spec, problem, columns, notes, where, None, hooks)
     if not str(out).strip():
-        raise InputError(f"`--out` must name a folder, got {str(out)!r}")
+        raise InputError(f"{OUT} must name a folder, got {str(out)!r}")
     folder = ensure_writable_dir(out)
     with FolderLock(folder) as lock:
         if lock.note:
@@ -249,7 +249,8 @@ def _prepare_folder(
         size = path.stat().st_size
         if size and not resume:
             raise InputError(
-                f"{str(path)!r} holds a sweep already: pass --resume to continue it, or choose another --out"
+                f"{str(path)!r} holds a sweep already: pass resume=True (--resume) to continue it, "
+                "or choose another folder"
             )
         state = read_resume(path, spec, problem) if size else ResumeState([], 0, 0, False, ())
         try:
@@ -262,8 +263,8 @@ def _prepare_folder(
         left = [name for name in OUTPUTS if (folder / name).exists()]
         if left and not force:
             raise InputError(
-                f"`--out` {str(folder)!r} holds {', '.join(left)} of another run but no {RESUME_FILE}: "
-                "pass --force to overwrite them, or choose another --out"
+                f"{OUT} {str(folder)!r} holds {', '.join(left)} of another run but no {RESUME_FILE}: "
+                "pass force=True (--force) to overwrite them, or choose another folder"
             )
     return state, fd
 

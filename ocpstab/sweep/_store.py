@@ -260,7 +260,7 @@ def check_resume_path(path: Path) -> bool:
     except OSError as exc:
         raise InputError(f"cannot read the resume file {str(path)!r}: {exc.strerror or exc}") from None
     if stat.S_ISDIR(st.st_mode):
-        raise InputError(f"the resume file {str(path)!r} is a folder; remove it or choose another --out")
+        raise InputError(f"the resume file {str(path)!r} is a folder; remove it or choose another folder")
     if not stat.S_ISREG(st.st_mode):
         raise InputError(f"the resume file {str(path)!r} is not a regular file")
     return True
