@@ -52,13 +52,15 @@ def _nodes(name: str) -> RKScheme:
 
 
 # ---------------------------------------------------------------------- the hand-assembled KKT solve
-def _hand_kkt(name: str, N: int, alpha: float):
+def _hand_kkt(name: str, N: int, alpha: float, fixed: dict | None = None):
     """x (N+1), node u (N+1), midpoint u (N, Hermite–Simpson), cost, λ_0 of the QP by one numpy solve.
 
     Unknowns [x_0 … x_N, u_0 … u_N (, X_c1 … X_cN, u_c1 … u_cN)]; f = −(b/m)x + u/m − a,
     L = ½(x − v_t)² + ½αu²; trapezoid x_n = x_{n−1} + h/2 (f_{n−1} + f_n), cost h/2 (L_{n−1} + L_n);
     Hermite–Simpson X_c = x_{n−1} + h(5/24 f_{n−1} + 1/3 f_c − 1/24 f_n), x_n = x_{n−1} + h/6 (f_{n−1} + 4 f_c + f_n),
     cost h/6 (L_{n−1} + 4 L_c + L_n).  KKT of min ½wᵀHw + gᵀw s.t. Cw = d: [H Cᵀ; C 0][w; ν] = [−g; d].
+    `fixed` holds controls at given values, {("u" | "uc", n): value}; the multipliers of those rows are
+    returned too, in Ipopt's sign (∇J + Cᵀν + λ = 0: λ > 0 holds a control down).
     """
     m, b, a, vo, vt, T = (VALUES[k] for k in ("m", "b", "a", "vo", "vt", "T"))
     h = T / N
@@ -109,6 +111,12 @@ def _hand_kkt(name: str, N: int, alpha: float):
             rhs += f_row(row, ixc[n - 1], iuc[n - 1], -weights[1])
         rows.append(row)
         d.append(rhs)
+    held = sorted((fixed or {}).items())
+    for (kind, n), value in held:
+        row = np.zeros(nw)
+        row[(iu if kind == "u" else iuc)[n]] = 1.0
+        rows.append(row)
+        d.append(value)
     C, d = np.array(rows), np.array(d)
     K = np.block([[H, C.T], [C, np.zeros((C.shape[0], C.shape[0]))]])
     sol = np.linalg.solve(K, np.concatenate([-g, d]))
@@ -116,6 +124,15 @@ def _hand_kkt(name: str, N: int, alpha: float):
     J = 0.5 * w @ H @ w + g @ w
     # the constant ½vt² per unit weight: Σ weights = T
     J += 0.5 * vt * vt * T
+    if fixed is not None:
+        return (
+            w[ix],
+            w[iu],
+            (w[iuc] if hs else None),
+            J,
+            -nu[0],
+            dict(zip([k for k, _ in held], nu[len(nu) - len(held) :])),
+        )
     return w[ix], w[iu], (w[iuc] if hs else None), J, -nu[0]
 
 
@@ -375,9 +392,50 @@ def test_refused_by_the_indirect_method_and_the_linearisation(jelly):
         ocpstab.stability.analyse(jelly, 0.1, _nodes("hermite-simpson"), {"alpha": 1e-2})
 
 
-def test_refused_with_control_bounds():
-    with pytest.raises(InputError, match="node controls do not take control bounds"):
-        ocpstab.solve(load_model("jellyfish-bounded"), 0.1, _nodes("trapezoidal"), {"alpha": 1e-2}, method="direct")
+@pytest.mark.parametrize("name", SCHEMES)
+def test_control_bounds_give_the_qp_solved_by_hand_on_the_active_set(name):
+    """The bounded solve is the QP with its active controls held at the bound, solved by numpy.
+
+    With the hand solution's free controls inside the box and its held ones' multipliers of the right
+    sign it is the bounded QP's KKT point (convex: the optimum), independently of ocpstab; ocpstab's
+    x, u, cost and bound multipliers must be it.
+    """
+    N, alpha, umax = 20, 1e-2, 30.0
+    problem = load_model("jellyfish-bounded")
+    r = ocpstab.solve(
+        problem, VALUES["T"] / N, _nodes(name), {**VALUES, "alpha": alpha, "u_max": umax}, method="direct"
+    )
+    assert r.success, r.message
+    s = r.scheme.stages
+    U, active = r.u.reshape(N, s), r.active.reshape(N, s)
+    node_active = np.concatenate([active[:, 0], active[-1:, -1]])
+    assert np.array_equal(active[1:, 0], active[:-1, -1])  # a node's two rows are one control
+    fixed = {("u", n): umax * a for n, a in enumerate(node_active) if a}
+    if s == 3:
+        fixed.update({("uc", n): umax * a for n, a in enumerate(active[:, 1]) if a})
+    assert 0 < len(fixed) < 2 * N  # a saturated arc and a free one
+    x, u, uc, J, _, held = _hand_kkt(name, N, alpha, fixed)
+    free = np.ones(N + 1, dtype=bool)
+    free[[n for kind, n in held if kind == "u"]] = False
+    assert np.all(np.abs(u[free]) < umax)  # the free controls are inside the box ...
+    assert all(m * np.sign(fixed[k]) > 0 for k, m in held.items())  # ... and the held ones pressed against it
+    tol = 1e-8 * max(1.0, np.abs(u).max())
+    assert np.allclose(r.x[:, 0], x, rtol=0, atol=tol)
+    assert np.allclose(U[:, 0], u[:-1], rtol=0, atol=tol) and np.allclose(U[:, -1], u[1:], rtol=0, atol=tol)
+    if uc is not None:
+        assert np.allclose(U[:, 1], uc, rtol=0, atol=tol)
+    assert r.cost == pytest.approx(J, rel=1e-9)
+    # ν = λ / (h · the weight of the control): h(b_1 + b_s) at an inner node, h b_1 and h b_s at the ends
+    h, b = VALUES["T"] / N, ((1 / 6, 4 / 6, 1 / 6) if s == 3 else (0.5, 0.5))  # the quadrature weights
+    nu = r.bound_multipliers.reshape(N, s)
+    for (kind, n), m in held.items():
+        if kind == "uc":
+            assert nu[n, 1] == pytest.approx(m / (h * b[1]), rel=1e-6)
+            continue
+        weight = b[0] if n == 0 else b[-1] if n == N else b[0] + b[-1]
+        rows = ([nu[n, 0]] if n < N else []) + ([nu[n - 1, -1]] if n > 0 else [])
+        assert rows == pytest.approx([m / (h * weight)] * len(rows), rel=1e-6)
+    assert np.all(nu[active == 0] == pytest.approx(0.0, abs=1e-6))
 
 
 def _cli(*argv):

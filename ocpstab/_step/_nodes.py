@@ -106,18 +106,7 @@ class NodeStep:
         )
 
     def direct_layout(self, problem: Problem, N: int) -> Layout:
-        """Node (x, u), local [X_1 … X_s, U_2 … U_{s−1}].
-
-        Raises
-        ------
-        InputError
-            For a problem with control bounds (not built for node controls).
-        """
-        if problem.has_bounds:
-            raise InputError(
-                f"`scheme`: node controls do not take control bounds (model '{problem.name}' has them); use "
-                "controls='stages'"
-            )
+        """Node (x, u), local [X_1 … X_s, U_2 … U_{s−1}]."""
         return Layout(problem.nx + problem.nu, self.stages * problem.nx + (self.stages - 2) * problem.nu, N)
 
     def n_constraints(self, problem: Problem) -> int:
@@ -162,6 +151,20 @@ class NodeStep:
         inner = nx + nu + s * nx + np.arange((s - 2) * nu).reshape(s - 2, nu)
         last = layout.n_window - nu + np.arange(nu)
         return (start + np.vstack([first[None], inner, last[None]])[None]).reshape(N * s, nu)
+
+    def control_weights(self, P: np.ndarray, N: int) -> np.ndarray:
+        """The factor of ∇ᵤH in the direct Lagrangian's gradient in each stage's control, (N, s, 1).
+
+        Δt b_i at an interior stage; a node's control u_n carries both steps' stages there, Δt (b_s + b_1)
+        inside (Δt b_1 at u_0, Δt b_s at u_N), so its bound multiplier λ_x/weight is −(b_s ∇ᵤH_{n,s} +
+        b_1 ∇ᵤH_{n+1,1})/(b_s + b_1): minus the b-weighted mean of the two stages' ∇ᵤH, given at both rows.
+        """
+        _, b, _ = tableau_of(P, self.stages)
+        weights = np.tile(float(P[0]) * b, (N, 1))
+        shared = float(P[0]) * (b[0] + b[-1])
+        weights[1:, 0] = shared  # u_{n−1} of step n ≥ 2: also the last stage of step n − 1
+        weights[:-1, -1] = shared  # u_n of step n < N: also the first stage of step n + 1
+        return weights[:, :, None]
 
     def warm_multipliers(self, problem: Problem, P: np.ndarray, lam: np.ndarray, mu) -> np.ndarray:
         """Step multipliers [ξ_1 … ξ_s, μ] of a warm start (as for stage controls: the constraints are theirs)."""

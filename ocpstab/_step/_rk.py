@@ -193,8 +193,8 @@ class RKStep:
         s, nx, nu = self.stages, problem.nx, problem.nu
         return nx + s * nx + np.arange(s * nu).reshape(s, nu)
 
-    def control_weights(self, P: np.ndarray) -> np.ndarray:
-        """The factors Δt b_i of ∇ᵤH_i in the direct Lagrangian's gradient in U_i, (s, 1)."""
+    def control_weights(self, P: np.ndarray, N: int) -> np.ndarray:
+        """The factors Δt b_i of ∇ᵤH_i in the direct Lagrangian's gradient in U_i, (s, 1) (every step alike)."""
         _, b, _ = tableau_of(P, self.stages)
         return (float(P[0]) * b)[:, None]
 

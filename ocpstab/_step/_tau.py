@@ -125,8 +125,8 @@ class TauStep:
         """Position of each control in the direct window, (1, nu)."""
         return problem.nx + np.arange(problem.nu)[None, :]
 
-    def control_weights(self, P: np.ndarray) -> float:
-        """The factor of ∇ᵤH in the direct Lagrangian's control gradient: Δt."""
+    def control_weights(self, P: np.ndarray, N: int) -> float:
+        """The factor of ∇ᵤH in the direct Lagrangian's control gradient: Δt (every step alike)."""
         return float(P[0])
 
     def warm_multipliers(self, problem: Problem, P: np.ndarray, lam: np.ndarray, mu) -> np.ndarray:

@@ -383,7 +383,7 @@ class Direct(Method):
         nu_bound = None
         if bounded:
             # ν = λ_x[u]/(Δt b_i) = −∇ᵤH at the control (no Δt factor; b = 1 for a τ-scheme)
-            nu_bound = _per_control(lam_x[tr.control_index], tr.step.control_weights(P), N)
+            nu_bound = _per_control(lam_x[tr.control_index], tr.step.control_weights(P, N), N)
         stats = {
             "solver": "ipopt",
             "solver_status": return_status,
@@ -423,11 +423,11 @@ def _control_index(problem: Problem, layout: Layout, step: Step) -> np.ndarray:
 
 
 def _per_control(values: np.ndarray, weights, N: int) -> np.ndarray:
-    """`values` (N s, nu) divided by each control's weight (Δt, or Δt b_i of stage i)."""
+    """`values` (N s, nu) divided by each control's weight: Δt, Δt b_i of stage i (s, 1), or per step (N, s, 1)."""
     if np.ndim(weights) == 0:
         return values / weights
-    s = weights.shape[0]
-    return (values.reshape(N, s, -1) / weights[None]).reshape(values.shape)
+    s = weights.shape[-2]
+    return (values.reshape(N, s, -1) / (weights if np.ndim(weights) == 3 else weights[None])).reshape(values.shape)
 
 
 def _bound_residual(u: np.ndarray, lam_x: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
@@ -460,7 +460,7 @@ def _polish(tr: DirectTranscription, P, w, lam_g, lam_x, lbx, ubx, rounds: int =
     """
     idx = tr.control_index.ravel()
     u, lb, ub = w[idx], lbx[idx], ubx[idx]
-    nu_est = _per_control(lam_x[tr.control_index], tr.step.control_weights(P), tr.N).ravel()
+    nu_est = _per_control(lam_x[tr.control_index], tr.step.control_weights(P, tr.N), tr.N).ravel()
     state = np.where(u + nu_est >= ub, 1, np.where(u + nu_est <= lb, -1, 0))
     finite_lb, finite_ub = np.nan_to_num(lb, neginf=0.0), np.nan_to_num(ub, posinf=0.0)
     slack = 1e-9 * np.maximum(1.0, np.maximum(np.abs(finite_lb), np.abs(finite_ub)))
