@@ -125,8 +125,9 @@ class Result(Summarised):
     bound_multipliers : ndarray, shape (N s, nu), or None
         For a problem with control bounds: ν_n = −∇ᵤH at each control point `t_u` (no Δt
         factor), positive where the upper bound is active, negative at the lower one, zero
-        on free arcs.  Direct: Ipopt's bound multipliers λ_x[u_n]/Δt; indirect: −∇ᵤH of the
-        solution.  None without bounds.
+        on free arcs.  Direct: Ipopt's bound multipliers λ_x[u_n]/Δt (λ_x/(Δt b_i) at stage i;
+        at a node control, at both of its rows, λ_x/(Δt(b_1 + b_s)), minus the b-weighted mean of its two
+        stages' ∇ᵤH); indirect: −∇ᵤH of the solution.  None without bounds.
     active : ndarray of int, shape (N s, nu), or None
         The active set: +1 where u_n sits at its upper bound, −1 at its lower bound, 0 free
         (to 1e-6 relative); None without bounds.
