@@ -328,6 +328,11 @@ def _result(
     message = f"{out.solver_message}. {explanation}"
     if status is Status.RESIDUAL_TOO_LARGE:
         message += f" ({out.residual_detail}: {out.residual:.3e} > {out.residual_limit:.3e})"
+        if math.isnan(out.residual):
+            message += (
+                "; the equations are NaN at the returned point: the model is evaluated outside its domain there "
+                "(a square root or logarithm of a negative number, a division by zero)"
+            )
     t = np.linspace(0.0, N * dt, N + 1)
     stats = {**out.stats, "residual_tolerance": out.residual_limit, "build_cached": build_s == 0.0}
     result = Result(

@@ -107,3 +107,39 @@ def test_failed_direct_solve_reports_the_true_cost_not_zero(max_iter):
     assert r.status is Status.SOLVER_FAILED and np.all(np.isfinite(r.x))
     assert r.cost != 0.0
     assert r.cost == pytest.approx(discrete_cost(problem, 0.5, 0.05, r.params, r.x, r.u), rel=1e-12)
+
+
+SQRT_MODEL = '''
+import casadi as ca
+from ocpstab import Problem
+
+
+def sqrt_drag() -> Problem:
+    """x' = -sqrt(x) + u driven to a negative target: the solvers step outside x >= 0."""
+    x, u, alpha = ca.SX.sym("x"), ca.SX.sym("u"), ca.SX.sym("alpha")
+    return Problem.define(
+        name="sqrt_drag", states=x, controls=u, parameters=[(alpha, 1e-2, "control weight", True)],
+        dynamics=-ca.sqrt(x) + u, running_cost=0.5 * (x + 2) ** 2 + 0.5 * alpha * u**2,
+        initial_state=1.0, horizon=5.0,
+    )
+'''
+
+
+@pytest.mark.parametrize("method", ["direct", "indirect"])
+def test_a_model_evaluated_outside_its_domain_fails_quietly_with_the_reason(tmp_path, method):
+    """NaN in the model's equations: a failed result (exit 1) and one summary line, no CasADi warnings."""
+    import subprocess
+    import sys
+
+    (tmp_path / "sqrt_drag.py").write_text(SQRT_MODEL)
+    cmd = [sys.executable, "-m", "ocpstab", "solve", "sqrt_drag.py:sqrt_drag", "--method", method, "--tau", "MP"]
+    proc = subprocess.run([*cmd, "--alpha", "1e-4", "--dt", "0.1"], capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    assert "WARNING" not in proc.stderr + proc.stdout
+    assert proc.stderr == "" and len(proc.stdout.strip().splitlines()) == 1
+    line = proc.stdout.strip()
+    assert "success" not in line.split(":")[1].split(",")[0]
+    if method == "indirect":
+        assert "NaN at the returned point" in line
+    else:
+        assert "nonfinite" in line

@@ -40,7 +40,14 @@ def _kinsol(opts: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
 
 
 def _ipopt(opts: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
-    ipopt = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-12}
+    ipopt = {
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "print_time": False,
+        "ipopt.tol": 1e-12,
+        "show_eval_warnings": False,  # NaN/Inf is reported by the result's status
+        "calc_lam_p": False,
+    }
     ipopt.update(opts.get("nlpsol_options", {}))
     base = {k: v for k, v in opts.items() if k != "nlpsol_options"}
     return "nlpsol", {"nlpsol": "ipopt", "nlpsol_options": ipopt, **base}

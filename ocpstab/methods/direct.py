@@ -202,6 +202,9 @@ def _nlpsol(nlp: dict, derivatives: tuple, ipopt: Mapping[str, Any]) -> ca.Funct
         "expand": EXPAND,
         "error_on_fail": False,
         "show_eval_warnings": False,  # NaN/Inf is reported by the result's status
+        # the multipliers of P are not used; computing them costs a reverse sweep per solve and, after a
+        # failed one, a "Failed to calculate multipliers" warning on standard error
+        "calc_lam_p": False,
     }
     if STRUCTURED and not EXPAND:
         grad_f, jac_g, hess_lag = derivatives
