@@ -44,6 +44,7 @@ LAYERS: dict[str, float] = {
     "ocpstab.indirect": 4,
     "ocpstab.direct": 4,
     "ocpstab.stability": 5,
+    "ocpstab.kkt": 5,  # the direct KKT recurrence, read off a built transcription
     "ocpstab.oscillation": 5,
     "ocpstab.onset": 5,
     "ocpstab._zigzag": 5,  # the oscillation index (shared by oscillation and onset)

@@ -473,12 +473,13 @@ def test_cli_solve_with_node_controls(tmp_path):
     assert np.array_equal(u[:-1, 1], u[1:, 0])
 
 
-def test_the_onset_and_dichotomy_of_node_controls_say_what_is_not_judged():
+def test_the_onset_of_node_controls_takes_its_theory_from_the_kkt_recurrence_and_the_dichotomy_is_not_judged():
     jelly = jellyfish()
     onset = ocpstab.observed_onset(jelly, 0.1, method="direct", scheme="trapezoidal-nodes", rtol=1e-2)
-    assert onset.theory_alpha is None and "no one-step transfer matrix" in onset.note
-    # the observed onset is still measured, and lies at the pencil's threshold
+    assert "theory from the direct KKT recurrence" in onset.note
+    # the theory is the hand-assembled pencil's threshold, and the observed onset lies at it
     theory = node_control_alpha_threshold(PRESETS["lobatto2"], 0.1)
+    assert onset.theory_alpha == pytest.approx(theory, rel=1e-6)
     assert onset.observed_alpha == pytest.approx(theory, rel=0.02)
     r = ocpstab.solve(jelly, 0.1, "trapezoidal-nodes", {"alpha": 1e-3}, method="direct")
     assert r.success and r.stats["dichotomy"].startswith("not judged: node controls")

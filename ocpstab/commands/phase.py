@@ -8,7 +8,7 @@ import sys
 from collections.abc import Callable
 
 from ..errors import InputError
-from ..scheme import RK_SCHEME_NAMES, RKScheme, as_tau_scheme
+from ..scheme import NODES_SUFFIX, RK_SCHEME_NAMES, RKScheme, as_tau_scheme
 from ._common import add_model_argument, parse_sets
 
 
@@ -96,6 +96,12 @@ def _schemes(args: argparse.Namespace) -> list[float | str]:
         return [as_tau_scheme(t).tau for t in _list(args.tau or "0.5", "--tau")]
     out: list[float | str] = []
     for name in _list(args.scheme, "--scheme"):
+        if name.strip().lower().endswith(NODES_SUFFIX):
+            raise InputError(
+                f"`--scheme`: {name!r} has node controls, which a phase sweep does not take: its points are classed "
+                "against the one-step transfer map, and node controls couple two steps (solve or onset them one "
+                "at a time: `ocpstab onset MODEL --scheme NAME-nodes --method direct --dt DT`)"
+            )
         try:
             out.append(RKScheme(name).name)
         except InputError:

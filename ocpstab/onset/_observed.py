@@ -166,8 +166,8 @@ def observed_onset(
     threshold, noise_rtol : float
         Passed to `ocpstab.oscillation.oscillation_index`.
     theory : bool
-        Also compute the theoretical onset (linear-quadratic models only, and not for node controls,
-        which have no one-step transfer matrix: the note says so).
+        Also compute the theoretical onset (linear-quadratic models only; for node controls, which have
+        no one-step transfer matrix, from the direct KKT recurrence, `ocpstab.kkt`: the note says so).
     confirm : int
         An oscillatory scan point is taken as the onset only if none of the next `confirm`
         scan points below it is a successful non-oscillatory solve (a real onset persists as
@@ -197,10 +197,19 @@ def observed_onset(
         solver = getattr(solve, "__name__", "user solve")
     theory_alpha = None
     pairing = m.pairing(scheme)
-    # node controls couple two steps: there is no one-step transfer matrix to take the theory from
-    no_theory = pairing.node_controls
-    if theory and problem.is_linear_quadratic and not no_theory:
-        theory_alpha = theoretical_onset(problem, dt, pairing, values, alpha_range=(lo, hi)).alpha
+    # node controls couple two steps: no one-step transfer matrix, the theory is the direct KKT recurrence's
+    kkt_theory = pairing.node_controls
+    no_theory = theory_note = ""
+    if theory and problem.is_linear_quadratic:
+        try:
+            found_theory = theoretical_onset(problem, dt, pairing, values, alpha_range=(lo, hi))
+            theory_alpha = found_theory.alpha
+            if found_theory.kind == "always":
+                theory_note = f"; theory: oscillatory at the top of the range already (alpha = {hi:g}), no threshold"
+        except InputError as exc:
+            if not kkt_theory:
+                raise
+            no_theory = str(exc)
     errors: list[str] = []
 
     def oscillates(alpha: float) -> bool | None:
@@ -238,8 +247,11 @@ def observed_onset(
         note += f"; {len(failed)} solve(s) failed (alpha {_alphas(failed)}) and were not used"
     if errors:
         note += f"; the solve raised {errors[0]}"
-    if theory and no_theory and problem.is_linear_quadratic:
-        note += "; no theory: node controls have no one-step transfer matrix"
+    note += theory_note
+    if no_theory:
+        note += f"; no theory: {no_theory}"
+    elif theory and kkt_theory and problem.is_linear_quadratic:
+        note += "; theory from the direct KKT recurrence (node controls have no one-step transfer matrix)"
     bracket = (found.lower, found.upper) if found.kind == "crossing" else None
     return ObservedOnset(
         found.alpha, theory_alpha, bracket, (lo, hi), m.name, scheme, float(dt), found.probes, failed, solver, note

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ..kkt import direct_kkt_oscillates
 from ..linear.linearise import check_point, linearise_point, nonfinite_error
 from ..linear.spectra import classify
 from ..problem import Problem
@@ -101,7 +102,10 @@ def theoretical_onset(
     Notes
     -----
     The crossing passes through 0 or ∞ (a pole of the step's implicit part), so the sign
-    function, not the eigenvalue, is bisected.  For the jellyfish the result is
+    function, not the eigenvalue, is bisected.  A scheme with node controls (direct only) has no
+    one-step map: its onset is where a growing mode of the direct KKT recurrence first turns
+    (`ocpstab.kkt`; on the jellyfish `ocpstab.tableau.node_control_alpha_threshold`).  For the
+    jellyfish the result is
     `ocpstab.models.jellyfish.alpha_threshold` (indirect) and
     `ocpstab.models.jellyfish.direct_alpha_threshold` (direct pairing).
     """
@@ -110,6 +114,8 @@ def theoretical_onset(
     scan_factor, rtol = check_scan_factor(scan_factor), check_rtol(rtol)
 
     def oscillatory(alpha: float) -> bool:
+        if scheme.node_controls:  # no one-step map: the growing modes of the direct KKT recurrence
+            return direct_kkt_oscillates(problem, dt, scheme, problem.values({**base, "alpha": alpha}))
         lin = linearise_point(problem, dt, scheme, problem.values({**base, "alpha": alpha}))
         d, c = lin.eigenvalues[0], lin.continuous_eigenvalues[0]
         if lin.nonfinite[0] or np.any(np.isnan(c)):
