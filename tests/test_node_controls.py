@@ -12,8 +12,10 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -38,6 +40,7 @@ from ocpstab.tableau import (
 
 from .helpers import loglog_slope
 
+ROOT = Path(__file__).resolve().parents[1]
 VALUES = {"m": 1.0, "b": 1.0, "a": 1.0, "vo": 0.0, "vt": 20.0, "T": 2.0}
 SCHEMES = ("trapezoidal", "hermite-simpson")
 
@@ -483,3 +486,52 @@ def test_the_onset_of_node_controls_takes_its_theory_from_the_kkt_recurrence_and
     assert onset.observed_alpha == pytest.approx(theory, rel=0.02)
     r = ocpstab.solve(jelly, 0.1, "trapezoidal-nodes", {"alpha": 1e-3}, method="direct")
     assert r.success and r.stats["dichotomy"].startswith("not judged: node controls")
+
+
+# ---------------------------------------------------------------------- phase sweeps
+def test_a_sweep_of_node_controls_classes_its_points_by_the_kkt_recurrence(jelly, tmp_path):
+    from ocpstab.sweep import run_sweep
+
+    sweep = run_sweep(
+        jelly,
+        methods=("direct",),
+        taus=("trapezoidal-nodes", "hermite-simpson-nodes"),
+        alpha=(1e-4, 1e-1, 7),
+        dt=(0.05, 0.2, 3),
+        out=tmp_path,
+        jobs=1,
+    )
+    assert len(sweep.records) == 42 and all(r["success"] for r in sweep.records)
+    for r in sweep.records:
+        # the hand-assembled pencil: the trapezoid alternates below its threshold, Hermite–Simpson never
+        if r["tau"] == "lobatto2-nodes":
+            expected = (
+                "oscillatory" if r["alpha"] < node_control_alpha_threshold(PRESETS["lobatto2"], r["dt"]) else "smooth"
+            )
+        else:
+            expected = "smooth"
+        assert r["theory_class"] == expected, r
+        assert r["observed_class"] == expected, r
+    assert {c["tau"] for c in sweep.theory} == {"lobatto2-nodes", "lobatto3-nodes"}
+
+
+def test_a_sweep_of_node_controls_refuses_the_indirect_method_and_leaves_unknown_what_it_cannot_class(tmp_path):
+    from ocpstab.sweep import run_sweep
+
+    with pytest.raises(InputError, match="node controls, a direct transcription only"):
+        run_sweep(jellyfish(), methods=("indirect", "direct"), taus=("trapezoidal-nodes",), alpha=(1e-3, 1e-1, 2),
+                  dt=(0.1, 0.2, 2))  # fmt: skip
+    damped = load_model(f"{ROOT}/examples/models/damped_oscillator.py:damped_oscillator")
+    sweep = run_sweep(damped, methods=("direct",), taus=("trapezoidal-nodes",), alpha=(1e-3, 1e-1, 2), dt=(0.1, 0.2, 2))
+    assert {r["theory_class"] for r in sweep.records} == {"unknown"} and all(r["success"] for r in sweep.records)
+
+
+def test_cli_phase_takes_node_controls(tmp_path):
+    proc = _cli("phase", "jellyfish", "--scheme", "trapezoidal-nodes", "--method", "direct", "--alpha", "1e-4:1e-1:3",
+                "--dt", "0.05:0.2:2", "--out", str(tmp_path), "--no-progress", "-q")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads((tmp_path / "phase.json").read_text())
+    assert {r["tau"] for r in data["records"]} == {"lobatto2-nodes"}
+    proc = _cli("phase", "jellyfish", "--scheme", "trapezoidal-nodes", "--method", "indirect", "--alpha", "1e-4:1e-1:3",
+                "--dt", "0.05:0.2:2", "--out", str(tmp_path / "x"))  # fmt: skip
+    assert proc.returncode == 2 and "direct transcription only" in proc.stderr and "Traceback" not in proc.stderr

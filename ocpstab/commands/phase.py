@@ -8,7 +8,8 @@ import sys
 from collections.abc import Callable
 
 from ..errors import InputError
-from ..scheme import NODES_SUFFIX, RK_SCHEME_NAMES, RKScheme, as_tau_scheme
+from ..scheme import RK_SCHEME_NAMES, as_tau_scheme
+from ..sweep._spec import scheme_entry
 from ._common import add_model_argument, parse_sets
 
 
@@ -37,7 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--scheme",
         default=None,
         metavar="NAME[,NAME]",
-        help=f"comma-separated Runge-Kutta schemes instead of --tau: {', '.join(RK_SCHEME_NAMES)} (default: none)",
+        help=f"comma-separated Runge-Kutta schemes instead of --tau: {', '.join(RK_SCHEME_NAMES)}, or NAME-nodes "
+        "(controls at the nodes, --method direct only) (default: none)",
     )
     p.add_argument(
         "--alpha", required=True, metavar="LO:HI:COUNT", help="COUNT log-spaced alpha values from LO to HI (required)"
@@ -96,16 +98,12 @@ def _schemes(args: argparse.Namespace) -> list[float | str]:
         return [as_tau_scheme(t).tau for t in _list(args.tau or "0.5", "--tau")]
     out: list[float | str] = []
     for name in _list(args.scheme, "--scheme"):
-        if name.strip().lower().endswith(NODES_SUFFIX):
-            raise InputError(
-                f"`--scheme`: {name!r} has node controls, which a phase sweep does not take: its points are classed "
-                "against the one-step transfer map, and node controls couple two steps (solve or onset them one "
-                "at a time: `ocpstab onset MODEL --scheme NAME-nodes --method direct --dt DT`)"
-            )
         try:
-            out.append(RKScheme(name).name)
+            out.append(scheme_entry(name))
         except InputError:
-            raise InputError(f"`--scheme` must list names among {', '.join(RK_SCHEME_NAMES)}, got {name!r}") from None
+            raise InputError(
+                f"`--scheme` must list names among {', '.join(RK_SCHEME_NAMES)} (or NAME-nodes), got {name!r}"
+            ) from None
     return out
 
 

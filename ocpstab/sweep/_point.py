@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
+from ..kkt import direct_kkt_modes, direct_kkt_oscillates
 from ..linear.linearise import point_spectra
 from ..linear.spectra import classifiable
 from ..linear.spectra import classify as classify_spectra
@@ -56,6 +58,8 @@ def classify(method: str, problem: Problem, result: Result) -> dict[str, Any]:
     osc = oscillation_index(result)
     index = float(osc.value)
     observed_osc = bool(result.success and osc.oscillatory)
+    if result.pairing.node_controls:  # no one-step map: the direct KKT recurrence (symplectic: no dichotomy lost)
+        return _node_control_record(problem, result, index, observed_osc)
     spectra = point_spectra(problem, result.dt, result.pairing, result.params) if problem.is_linear_quadratic else None
     if spectra is not None and classifiable(spectra[1], result.dt):
         # the spectra the solve's dichotomy check took (kept by point_spectra), classified as `analyse` does
@@ -82,6 +86,30 @@ def classify(method: str, problem: Problem, result: Result) -> dict[str, Any]:
         "dichotomy_preserved": dich,
         "theory_oscillatory": theory_osc,
         "theory_class": theory_class_of(dich, theory_osc),
+        "observed_class": observed_class_of(bool(result.success), result.status.value, observed_osc),
+    }
+
+
+def _node_control_record(problem: Problem, result: Result, index: float, observed_osc: bool) -> dict[str, Any]:
+    """The record of a node-control point: its theory from `ocpstab.kkt` where there is one, else unknown."""
+    theory_osc, rho, known = False, math.nan, False
+    if problem.is_linear_quadratic:
+        try:
+            values = problem.values(result.params)
+            theory_osc = direct_kkt_oscillates(problem, result.dt, result.scheme, values)
+            rho = float(np.max(np.abs(direct_kkt_modes(problem, result.dt, result.scheme, values)), initial=1.0))
+            known = True
+        except InputError:  # continuous dynamics that turn: the modes are not classified
+            pass
+    return {
+        "success": bool(result.success),
+        "status": result.status.value,
+        "oscillation_index": index,
+        "oscillatory": observed_osc,
+        "spectral_radius": rho,
+        "dichotomy_preserved": True,
+        "theory_oscillatory": theory_osc,
+        "theory_class": theory_class_of(True, theory_osc) if known else "unknown",
         "observed_class": observed_class_of(bool(result.success), result.status.value, observed_osc),
     }
 

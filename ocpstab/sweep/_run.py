@@ -15,6 +15,7 @@ import numpy as np
 from .._io import OUT, ensure_writable_dir
 from ..errors import InputError
 from ..problem import Problem
+from ..scheme import NODES_SUFFIX
 from ._executors import ProblemFactory, check_jobs, check_scheduler, effective_jobs, open_executor
 from ._lock import FolderLock
 from ._output import OUTPUTS, with_theory, write_outputs
@@ -82,6 +83,12 @@ def _make_spec(problem, methods, taus, alpha, dt, overrides) -> tuple[SweepSpec,
     taus = tuple(scheme_entry(t) for t in _sequence(taus, "taus", "a list of state τ values in [0, 1] or scheme names"))
     if not taus:
         raise InputError("`taus` must list at least one τ")
+    nodes = [t for t in taus if isinstance(t, str) and t.endswith(NODES_SUFFIX)]
+    if nodes and "indirect" in methods:
+        raise InputError(
+            f"`taus`: {', '.join(nodes)} has node controls, a direct transcription only (they couple two steps: "
+            "no one-step indirect scheme); sweep them with methods=('direct',), --method direct"
+        )
     repeated = [m for i, m in enumerate(methods) if m in methods[:i]] + [
         t if isinstance(t, str) else f"tau={t:g}" for i, t in enumerate(taus) if t in taus[:i]
     ]

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..problem import MAX_STEPS, Problem
-from ..scheme import RKScheme, Scheme
+from ..scheme import NODES_SUFFIX, RKScheme, Scheme
 
 __all__ = [
     "FIELDS",
@@ -84,7 +84,8 @@ def parse_range(text: str, argument: str) -> tuple[float, float, int]:
 
 
 def scheme_entry(value: object) -> float | str:
-    """A sweep's scheme entry: τ as a float, or a Runge–Kutta scheme's name (``gauss2``, ``radau3``, …).
+    """A sweep's scheme entry: τ as a float, or a Runge–Kutta scheme's name (``gauss2``, ``radau3``, …,
+    ``lobatto2-nodes`` with node controls).
 
     Raises
     ------
@@ -95,6 +96,9 @@ def scheme_entry(value: object) -> float | str:
         return value.name
     if isinstance(value, str):
         try:
+            head = value.strip().lower()
+            if head.endswith(NODES_SUFFIX):
+                return RKScheme(head[: -len(NODES_SUFFIX)], controls="nodes").name
             return RKScheme(value.strip()).name
         except InputError:
             raise InputError(f"`taus` entries must be τ values or Runge-Kutta scheme names, got {value!r}") from None
@@ -103,6 +107,8 @@ def scheme_entry(value: object) -> float | str:
 
 def scheme_of(entry: float | str) -> Scheme | RKScheme:
     """The scheme of a sweep entry (`scheme_entry`)."""
+    if isinstance(entry, str) and entry.endswith(NODES_SUFFIX):
+        return RKScheme(entry[: -len(NODES_SUFFIX)], controls="nodes")
     return RKScheme(entry) if isinstance(entry, str) else Scheme(entry)
 
 
