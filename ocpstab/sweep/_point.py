@@ -53,30 +53,19 @@ def classify(method: str, problem: Problem, result: Result) -> dict[str, Any]:
     (`ocpstab.stability.analyse` with the scheme the solution satisfies, `result.pairing`:
     Scheme(τ, 1 − τ) for ``direct``), and from the step-by-step linearisation along
     the computed solution otherwise (`ocpstab.stability.analyse_result`, active-set aware
-    for a problem with control bounds).
+    for a problem with control bounds).  Node controls have no one-step map: their theory is the
+    direct KKT recurrence (`ocpstab.kkt`, linear-quadratic models whose dynamics do not turn;
+    ``unknown`` elsewhere).
     """
     osc = oscillation_index(result)
     index = float(osc.value)
     observed_osc = bool(result.success and osc.oscillatory)
+    theory_class = None
     if result.pairing.node_controls:  # no one-step map: the direct KKT recurrence (symplectic: no dichotomy lost)
-        return _node_control_record(problem, result, index, observed_osc)
-    spectra = point_spectra(problem, result.dt, result.pairing, result.params) if problem.is_linear_quadratic else None
-    if spectra is not None and classifiable(spectra[1], result.dt):
-        # the spectra the solve's dichotomy check took (kept by point_spectra), classified as `analyse` does
-        d, c = spectra
-        cl = classify_spectra(d, c, result.dt)
-        theory_osc, dich, rho = bool(cl.oscillatory), bool(cl.dichotomy_preserved), float(np.max(np.abs(d)))
-    elif problem.is_linear_quadratic:  # not finite there: `analyse` says why (an error record)
-        rep = analyse(problem, result.dt, result.pairing, result.params)
-        theory_osc, dich, rho = bool(rep.oscillatory), bool(rep.dichotomy_preserved), float(rep.spectral_radius)
+        theory_osc, dich, rho, known = _node_control_theory(problem, result)
+        theory_class = None if known else "unknown"
     else:
-        if np.all(np.isfinite(result.x)) and np.all(np.isfinite(result.lam)):
-            st = analyse_result(problem, result)
-            theory_osc = bool(np.any(st.oscillatory))
-            dich = bool(np.all(st.dichotomy_preserved))
-            rho = float(np.max(st.spectral_radius))
-        else:
-            theory_osc, dich, rho = False, False, math.nan
+        theory_osc, dich, rho = _one_step_theory(problem, result)
     return {
         "success": bool(result.success),
         "status": result.status.value,
@@ -85,33 +74,39 @@ def classify(method: str, problem: Problem, result: Result) -> dict[str, Any]:
         "spectral_radius": rho,
         "dichotomy_preserved": dich,
         "theory_oscillatory": theory_osc,
-        "theory_class": theory_class_of(dich, theory_osc),
+        "theory_class": theory_class or theory_class_of(dich, theory_osc),
         "observed_class": observed_class_of(bool(result.success), result.status.value, observed_osc),
     }
 
 
-def _node_control_record(problem: Problem, result: Result, index: float, observed_osc: bool) -> dict[str, Any]:
-    """The record of a node-control point: its theory from `ocpstab.kkt` where there is one, else unknown."""
-    theory_osc, rho, known = False, math.nan, False
+def _one_step_theory(problem: Problem, result: Result) -> tuple[bool, bool, float]:
+    """(theory oscillatory, dichotomy preserved, spectral radius) from the one-step map of the point's pairing."""
+    spectra = point_spectra(problem, result.dt, result.pairing, result.params) if problem.is_linear_quadratic else None
+    if spectra is not None and classifiable(spectra[1], result.dt):
+        # the spectra the solve's dichotomy check took (kept by point_spectra), classified as `analyse` does
+        d, c = spectra
+        cl = classify_spectra(d, c, result.dt)
+        return bool(cl.oscillatory), bool(cl.dichotomy_preserved), float(np.max(np.abs(d)))
+    if problem.is_linear_quadratic:  # not finite there: `analyse` says why (an error record)
+        rep = analyse(problem, result.dt, result.pairing, result.params)
+        return bool(rep.oscillatory), bool(rep.dichotomy_preserved), float(rep.spectral_radius)
+    if np.all(np.isfinite(result.x)) and np.all(np.isfinite(result.lam)):
+        st = analyse_result(problem, result)
+        return bool(np.any(st.oscillatory)), bool(np.all(st.dichotomy_preserved)), float(np.max(st.spectral_radius))
+    return False, False, math.nan
+
+
+def _node_control_theory(problem: Problem, result: Result) -> tuple[bool, bool, float, bool]:
+    """(theory oscillatory, True, largest mode, known) of a node-control point, from `ocpstab.kkt` where it applies."""
     if problem.is_linear_quadratic:
         try:
             values = problem.values(result.params)
-            theory_osc = direct_kkt_oscillates(problem, result.dt, result.scheme, values)
-            rho = float(np.max(np.abs(direct_kkt_modes(problem, result.dt, result.scheme, values)), initial=1.0))
-            known = True
+            modes = direct_kkt_modes(problem, result.dt, result.scheme, values)
+            oscillates = direct_kkt_oscillates(problem, result.dt, result.scheme, values)
+            return oscillates, True, float(np.max(np.abs(modes), initial=1.0)), True
         except InputError:  # continuous dynamics that turn: the modes are not classified
             pass
-    return {
-        "success": bool(result.success),
-        "status": result.status.value,
-        "oscillation_index": index,
-        "oscillatory": observed_osc,
-        "spectral_radius": rho,
-        "dichotomy_preserved": True,
-        "theory_oscillatory": theory_osc,
-        "theory_class": theory_class_of(True, theory_osc) if known else "unknown",
-        "observed_class": observed_class_of(bool(result.success), result.status.value, observed_osc),
-    }
+    return False, True, math.nan, False
 
 
 def error_record(exc: BaseException) -> dict[str, Any]:
