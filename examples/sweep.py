@@ -79,6 +79,12 @@ def main() -> None:
             factory=functools.partial(load_model, "jellyfish"), force=True,
         )  # fmt: skip
         seconds = time.perf_counter() - start
+        # the workers leave before the scheduler closes: a worker's heartbeat to a closed scheduler is logged
+        # as an error with its traceback on a busy machine
+        cluster.scale(0)
+        deadline = time.monotonic() + 30
+        while cluster.workers and time.monotonic() < deadline:
+            time.sleep(0.05)
     same = records_equal(sweep.records, pool)
     print(
         f"local Dask cluster (2 workers at {address}): {len(sweep.records)} points in {seconds:.1f} s; "
