@@ -9,7 +9,8 @@ the same at every step: a recurrence ``E y_{n−1} + F y_n = 0`` on the blocks
 the step's constraints).  Its rows are those of step n: its constraints, the stationarity in its local
 unknowns, and the stationarity in node_{n−1}, which sums the two steps that meet there.  This is the
 theory of every scheme that has no one-step transfer map on (x, λ) — controls at the nodes couple two
-steps — and it holds for the others too (the tests check it against their transfer matrices).
+steps — and it holds for the Runge–Kutta stage schemes too (the tests check it against their transfer
+matrices).  A τ-step with 0 < τ < 1 is refused: its cost at the τ-point couples three blocks.
 
 The blocks are read off the KKT matrix of the built transcription at N = 3 (`ocpstab.methods.direct`:
 the constraint Jacobian and the Hessian of the Lagrangian handed to Ipopt), the middle step's rows and
@@ -22,7 +23,9 @@ recurrence is symplectic, so its modes come in pairs (z, 1/z) and the growing on
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from .errors import InputError
@@ -33,32 +36,47 @@ from .problem import Problem
 from .scheme import RKScheme, Scheme, as_scheme
 from .tableau._nodes import pencil_eigenvalues
 
-__all__ = ["direct_kkt_modes", "direct_kkt_oscillates", "direct_kkt_pencil"]
+__all__ = ["KKTModes", "direct_kkt_modes", "direct_kkt_oscillates", "direct_kkt_pencil", "kkt_modes"]
 
 #: Steps of the transcription the blocks are read from: the middle one is away from both ends.
 _STEPS = 3
 
 
 def _blocks(problem: Problem, scheme: Scheme | RKScheme) -> tuple:
+    """The transcription at N = 3 and the index sets (into w, into g) of the middle step's rows and blocks."""
     tr = transcribe(problem, _STEPS, "direct", scheme)
     lay, nx = tr.layout, problem.nx
     nn, nl, nb = lay.n_node, lay.n_local, lay.n_block
     nc = tr.step.n_constraints(problem)
-    nw = lay.size
 
-    def node(k: int) -> np.ndarray:
-        return np.arange(nn) if k == 0 else nn + (k - 1) * nb + nl + np.arange(nn)
+    def node(k: int) -> list[int]:
+        return list(range(nn)) if k == 0 else list(range(nn + (k - 1) * nb + nl, nn + (k - 1) * nb + nl + nn))
 
-    def local(k: int) -> np.ndarray:
-        return nn + (k - 1) * nb + np.arange(nl)
+    def local(k: int) -> list[int]:
+        return list(range(nn + (k - 1) * nb, nn + (k - 1) * nb + nl))
 
-    def mult(k: int) -> np.ndarray:
-        return nw + nx + (k - 1) * nc + np.arange(nc)
+    def mult(k: int) -> list[int]:  # rows of g
+        return list(range(nx + (k - 1) * nc, nx + k * nc))
 
-    rows = np.concatenate([mult(2), local(2), node(1)])  # step 2's constraints, stationarity in local_2, node_1
-    prev = np.concatenate([node(1), local(1), mult(1)])
-    cur = np.concatenate([node(2), local(2), mult(2)])
-    return tr, rows, prev, cur
+    # rows: step 2's constraints (g), the stationarity in local_2 and in node_1 (w); blocks y_1 and y_2
+    rows_w, rows_g = local(2) + node(1), mult(2)
+    prev_w, prev_g = node(1) + local(1), mult(1)
+    cur_w, cur_g = node(2) + local(2), mult(2)
+    return tr, rows_w, rows_g, (prev_w, prev_g), (cur_w, cur_g)
+
+
+def _dense(M: ca.DM, rows: list[int], cols: list[int]) -> np.ndarray:
+    return np.asarray(M[rows, cols].full()) if rows and cols else np.zeros((len(rows), len(cols)))
+
+
+def _reaches_beyond(M: ca.DM, rows: list[int], keep: list[int]) -> bool:
+    """Whether the rows of M hold a nonzero value outside the columns `keep`."""
+    if not rows:
+        return False
+    sub = M[rows, :]
+    _, cols = sub.sparsity().get_triplet()
+    outside = ~np.isin(np.asarray(cols, dtype=np.int64), np.asarray(keep, dtype=np.int64))
+    return bool(np.any(np.asarray(sub.nonzeros())[outside] != 0.0))
 
 
 def direct_kkt_pencil(
@@ -81,72 +99,107 @@ def direct_kkt_pencil(
     ------
     InputError
         For a problem that is not linear-quadratic, or whose KKT rows of a step reach beyond the two
-        neighbouring blocks.
+        neighbouring blocks (a τ-step with 0 < τ < 1).
     """
     if not problem.is_linear_quadratic:
         raise InputError(
             f"the direct KKT recurrence is the theory of a linear-quadratic problem; model '{problem.name}' is not"
         )
     scheme = as_scheme(scheme)
-    tr, rows, prev, cur = _blocks(problem, scheme)
+    tr, rows_w, rows_g, (prev_w, prev_g), (cur_w, cur_g) = _blocks(problem, scheme)
     P = tr.parameters(dt, scheme, values)
-    w = np.zeros(tr.size)
-    lam_g = np.zeros(tr.n_constraints)
-    _, jac = tr.derivatives[1](w, P)
-    hess = tr.derivatives[2](w, P, 1.0, lam_g)
-    J = np.asarray(jac.full() if hasattr(jac, "full") else jac)
-    Hu = np.asarray(hess.full() if hasattr(hess, "full") else hess)
-    H = Hu + Hu.T - np.diag(np.diag(Hu))
-    K = np.block([[H, J.T], [J, np.zeros((J.shape[0], J.shape[0]))]])
-    block = K[rows]
-    others = np.setdiff1d(np.arange(K.shape[1]), np.concatenate([prev, cur]))
-    if np.any(block[:, others] != 0.0):
+    _, J = tr.derivatives[1](np.zeros(tr.size), P)  # constant: the problem is linear-quadratic
+    U = tr.derivatives[2](np.zeros(tr.size), P, 1.0, np.zeros(tr.n_constraints))  # upper triangle
+    H = U + U.T - ca.diag(ca.diag(U))
+    JT = J.T
+    # K = [[H, Jᵀ], [J, 0]]: rows_w read H and Jᵀ, rows_g read J
+    if (
+        _reaches_beyond(H, rows_w, prev_w + cur_w)
+        or _reaches_beyond(JT, rows_w, prev_g + cur_g)
+        or _reaches_beyond(J, rows_g, prev_w + cur_w)
+    ):
         raise InputError(
             f"the KKT rows of a step of model '{problem.name}' reach beyond its two neighbouring blocks: "
-            "no two-block recurrence"
+            "no two-block recurrence (a tau-step's cost at the tau-point couples three)"
         )
-    return block[:, prev], block[:, cur]
+
+    def block(cols_w: list[int], cols_g: list[int]) -> np.ndarray:
+        top = np.hstack([_dense(H, rows_w, cols_w), _dense(JT, rows_w, cols_g)])
+        bottom = np.hstack([_dense(J, rows_g, cols_w), np.zeros((len(rows_g), len(cols_g)))])
+        return np.vstack([bottom, top])
+
+    return block(prev_w, prev_g), block(cur_w, cur_g)
+
+
+@dataclass(frozen=True)
+class KKTModes:
+    """The growing modes of the direct KKT recurrence at one point, and what they say.
+
+    Attributes
+    ----------
+    modes : ndarray of complex
+        The modes |z| > 1, by decreasing modulus (their reciprocals are the decaying ones).
+    oscillatory : bool or None
+        Some mode lies within `ANGLE_TOL` of the negative real axis; None where that is not judged
+        (continuous dynamics that turn).
+    reason : str
+        Why `oscillatory` is None ("" otherwise).
+    """
+
+    modes: np.ndarray
+    oscillatory: bool | None
+    reason: str = ""
+
+
+def kkt_modes(problem: Problem, dt: float, scheme: Scheme | RKScheme | str, values: Mapping[str, float]) -> KKTModes:
+    """The growing modes of the direct KKT recurrence and their class (one pencil, one eigen-solve).
+
+    The structural infinities (unknowns of a block the next block does not see) are dropped by count,
+    n − rank F; where F's rank at the point is below its structural rank (a pole of the recurrence, an
+    isolated α) the rank is taken at α × 1.37 too, and the larger used.  A growing mode is oscillatory
+    where it lies within `ANGLE_TOL` of the negative real axis (`ocpstab.linear.spectra.classify`'s rule)
+    and the continuous dynamics do not turn: every eigenvalue of the continuous Hamiltonian matrix real
+    (the jellyfish, the heat equation).  Where they turn, a discrete mode must be paired with its
+    continuous counterpart to tell a numerical turn from a physical one, which the recurrence's extra
+    modes (those of the node controls) do not allow: not judged.
+    """
+    E, F = direct_kkt_pencil(problem, dt, scheme, values)
+    rank = np.linalg.matrix_rank(F)
+    if rank < ca.sprank(ca.sparsify(ca.DM(F)).sparsity()) and "alpha" in values:
+        other = {**values, "alpha": float(values["alpha"]) * 1.37}
+        rank = max(rank, np.linalg.matrix_rank(direct_kkt_pencil(problem, dt, scheme, other)[1]))
+    z = pencil_eigenvalues(E, F)
+    z = z[np.argsort(-np.abs(z), kind="stable")][F.shape[0] - rank :]
+    modes = z[np.abs(z) > 1.0]
+    mu = np.linalg.eigvals(hamiltonian_matrix(problem, values))
+    if np.any(np.abs(mu.imag) > 1e-9 * np.maximum(1.0, np.abs(mu))):
+        turning = complex(mu[np.argmax(np.abs(mu.imag))])
+        reason = (
+            f"the continuous dynamics of model '{problem.name}' turn (complex Hamiltonian eigenvalues, e.g. "
+            f"{turning:.4g}): the direct KKT recurrence's modes are not classified"
+        )
+        return KKTModes(modes, None, reason)
+    return KKTModes(modes, bool(np.any(np.abs(np.angle(modes)) >= np.pi - ANGLE_TOL)))
 
 
 def direct_kkt_modes(
     problem: Problem, dt: float, scheme: Scheme | RKScheme | str, values: Mapping[str, float]
 ) -> np.ndarray:
-    """The growing modes |z| > 1 of the direct KKT recurrence, by decreasing modulus.
-
-    The structural infinities are counted from the rank of F at the point and at α × 1.37 (the larger:
-    F loses rank at a pole of the recurrence, an isolated α) and dropped.
-    """
-    E, F = direct_kkt_pencil(problem, dt, scheme, values)
-    other = {**values, "alpha": float(values["alpha"]) * 1.37} if "alpha" in values else values
-    rank = max(np.linalg.matrix_rank(F), np.linalg.matrix_rank(direct_kkt_pencil(problem, dt, scheme, other)[1]))
-    z = pencil_eigenvalues(E, F)
-    z = z[np.argsort(-np.abs(z), kind="stable")][F.shape[0] - rank :]
-    return z[np.abs(z) > 1.0]
+    """The growing modes |z| > 1 of the direct KKT recurrence, by decreasing modulus (see `kkt_modes`)."""
+    return kkt_modes(problem, dt, scheme, values).modes
 
 
 def direct_kkt_oscillates(
     problem: Problem, dt: float, scheme: Scheme | RKScheme | str, values: Mapping[str, float]
 ) -> bool:
-    """True when some growing mode of the direct KKT recurrence lies near the negative real axis.
-
-    The rule of the transfer matrices (`ocpstab.linear.spectra.classify`): a mode z with
-    |arg z| ≥ π − `ANGLE_TOL` alternates, where the continuous dynamics do not turn.  So every
-    eigenvalue of the continuous Hamiltonian matrix must be real here (the jellyfish, the heat
-    equation); where they turn, a discrete mode must be paired with its continuous counterpart to tell
-    a numerical turn from a physical one, which the recurrence's extra modes (those of the node
-    controls) do not allow: refused.  Its modes come in pairs (z, 1/z), so the growing ones decide.
+    """True when some growing mode of the direct KKT recurrence lies near the negative real axis (`kkt_modes`).
 
     Raises
     ------
     InputError
-        For continuous dynamics that turn (complex eigenvalues of the Hamiltonian matrix), and as
-        `direct_kkt_pencil`.
+        For continuous dynamics that turn (not judged), and as `direct_kkt_pencil`.
     """
-    mu = np.linalg.eigvals(hamiltonian_matrix(problem, values))
-    if np.any(np.abs(mu.imag) > 1e-9 * np.maximum(1.0, np.abs(mu))):
-        raise InputError(
-            f"the continuous dynamics of model '{problem.name}' turn (complex Hamiltonian eigenvalues, e.g. "
-            f"{complex(mu[np.argmax(np.abs(mu.imag))]):.4g}): the direct KKT recurrence's modes are not classified"
-        )
-    modes = direct_kkt_modes(problem, dt, scheme, values)
-    return bool(np.any(np.abs(np.angle(modes)) >= np.pi - ANGLE_TOL))
+    found = kkt_modes(problem, dt, scheme, values)
+    if found.oscillatory is None:
+        raise InputError(found.reason)
+    return found.oscillatory

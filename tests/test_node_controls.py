@@ -522,8 +522,14 @@ def test_a_sweep_of_node_controls_refuses_the_indirect_method_and_leaves_unknown
         run_sweep(jellyfish(), methods=("indirect", "direct"), taus=("trapezoidal-nodes",), alpha=(1e-3, 1e-1, 2),
                   dt=(0.1, 0.2, 2))  # fmt: skip
     damped = load_model(f"{ROOT}/examples/models/damped_oscillator.py:damped_oscillator")
-    sweep = run_sweep(damped, methods=("direct",), taus=("trapezoidal-nodes",), alpha=(1e-3, 1e-1, 2), dt=(0.1, 0.2, 2))
-    assert {r["theory_class"] for r in sweep.records} == {"unknown"} and all(r["success"] for r in sweep.records)
+    sweep = run_sweep(damped, methods=("direct",), taus=("radau2", "trapezoidal-nodes"), alpha=(1e-3, 1e-1, 2),
+                      dt=(0.1, 0.2, 2), out=tmp_path)  # fmt: skip
+    nodes = [r for r in sweep.records if r["tau"] == "lobatto2-nodes"]
+    assert {r["theory_class"] for r in nodes} == {"unknown"} and all(r["success"] for r in sweep.records)
+    assert not any(r["dichotomy_preserved"] for r in nodes)  # not judged, as for a failed point
+    # the stage-control column keeps its theory curve; the node one is left out, and said
+    assert [c["tau"] for c in sweep.theory] == ["radau2"]
+    assert any(n.startswith("no theory curve for direct lobatto2-nodes") and "turn" in n for n in sweep.notes)
 
 
 def test_cli_phase_takes_node_controls(tmp_path):
@@ -535,3 +541,10 @@ def test_cli_phase_takes_node_controls(tmp_path):
     proc = _cli("phase", "jellyfish", "--scheme", "trapezoidal-nodes", "--method", "indirect", "--alpha", "1e-4:1e-1:3",
                 "--dt", "0.05:0.2:2", "--out", str(tmp_path / "x"))  # fmt: skip
     assert proc.returncode == 2 and "direct transcription only" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_cli_phase_says_why_a_tableau_takes_no_node_controls(tmp_path):
+    proc = _cli("phase", "jellyfish", "--scheme", "gauss2-nodes", "--method", "direct", "--alpha", "1e-4:1e-1:3",
+                "--dt", "0.05:0.2:2", "--out", str(tmp_path))  # fmt: skip
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "c_1 = 0, c_s = 1" in lines[0] and "gauss2" in lines[0]

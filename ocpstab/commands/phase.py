@@ -100,7 +100,9 @@ def _schemes(args: argparse.Namespace) -> list[float | str]:
     for name in _list(args.scheme, "--scheme"):
         try:
             out.append(scheme_entry(name))
-        except InputError:
+        except InputError as exc:
+            if "`controls`" in str(exc):  # a known tableau that cannot take node controls: its reason
+                raise InputError(f"`--scheme` {name!r}: {str(exc).split(': ', 1)[1]}") from None
             raise InputError(
                 f"`--scheme` must list names among {', '.join(RK_SCHEME_NAMES)} (or NAME-nodes), got {name!r}"
             ) from None

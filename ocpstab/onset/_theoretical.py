@@ -103,8 +103,9 @@ def theoretical_onset(
     -----
     The crossing passes through 0 or ∞ (a pole of the step's implicit part), so the sign
     function, not the eigenvalue, is bisected.  A scheme with node controls (direct only) has no
-    one-step map: its onset is where a growing mode of the direct KKT recurrence first turns
-    (`ocpstab.kkt`; on the jellyfish `ocpstab.tableau.node_control_alpha_threshold`).  For the
+    one-step map: its onset is where a growing mode of the direct KKT recurrence first alternates
+    (`ocpstab.kkt`; for the trapezoid on the jellyfish `ocpstab.tableau.node_control_alpha_threshold`,
+    which counts any complex mode and so differs for Hermite–Simpson).  For the
     jellyfish the result is
     `ocpstab.models.jellyfish.alpha_threshold` (indirect) and
     `ocpstab.models.jellyfish.direct_alpha_threshold` (direct pairing).

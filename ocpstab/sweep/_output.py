@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from .._io import write_json, write_text
+from ..errors import InputError
 from ..methods import method_for
 from ..problem import Problem
 from ..stability import theoretical_onset
@@ -33,8 +34,14 @@ def to_csv(records: Sequence[Mapping[str, Any]]) -> str:
     return buf.getvalue()
 
 
-def theory_curves(spec: SweepSpec, problem: Problem, n: int = 24) -> list[dict[str, Any]]:
-    """Theoretical onset α(Δt) per method and τ, on a Δt grid of `n` points (linear-quadratic models)."""
+def theory_curves(
+    spec: SweepSpec, problem: Problem, n: int = 24, missing: list[str] | None = None
+) -> list[dict[str, Any]]:
+    """Theoretical onset α(Δt) per method and τ, on a Δt grid of `n` points (linear-quadratic models).
+
+    A node-control scheme whose theory does not apply to the model is left out, and said in `missing`.
+    """
+    missing = [] if missing is None else missing
     values = problem.values(dict(spec.overrides))
     dts = np.geomspace(min(spec.grid.dts), max(spec.grid.dts), n)
     lo, hi = min(spec.grid.alphas) / 10, max(spec.grid.alphas) * 10
@@ -42,12 +49,18 @@ def theory_curves(spec: SweepSpec, problem: Problem, n: int = 24) -> list[dict[s
     for method in spec.methods:
         for tau in spec.taus:
             scheme = method_for(method).pairing(scheme_of(tau))
-            onsets = [
-                theoretical_onset(
-                    problem, float(d), scheme, values, alpha_range=(lo, hi), scan_factor=10**0.5, rtol=1e-4
-                ).alpha
-                for d in dts
-            ]
+            try:
+                onsets = [
+                    theoretical_onset(
+                        problem, float(d), scheme, values, alpha_range=(lo, hi), scan_factor=10**0.5, rtol=1e-4
+                    ).alpha
+                    for d in dts
+                ]
+            except InputError as exc:  # a scheme without theory here (node controls on turning dynamics)
+                if not scheme.node_controls:
+                    raise
+                missing.append(f"no theory curve for {method} {tau}: {exc}")
+                continue
             curves.append({"method": method, "tau": tau, "dt": dts.tolist(), "alpha": onsets})
     return curves
 
@@ -56,12 +69,13 @@ def with_theory(sweep: Sweep, problem: Problem) -> Sweep:
     """The sweep with its theory curves (linear-quadratic models); a failure is a note, not an error."""
     if not problem.is_linear_quadratic:
         return sweep
+    missing: list[str] = []
     try:
-        curves = theory_curves(sweep.spec, problem)
+        curves = theory_curves(sweep.spec, problem, missing=missing)
     except Exception as exc:  # theory is an overlay; the table stands without it
         note = f"theory curves unavailable: {type(exc).__name__}: {exc}"
         return Sweep(sweep.spec, sweep.records, (*sweep.notes, note), sweep.seconds, sweep.folder, ())
-    return Sweep(sweep.spec, sweep.records, sweep.notes, sweep.seconds, sweep.folder, tuple(curves))
+    return Sweep(sweep.spec, sweep.records, (*sweep.notes, *missing), sweep.seconds, sweep.folder, tuple(curves))
 
 
 def write_outputs(sweep: Sweep) -> None:

@@ -9,8 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
-from ..kkt import direct_kkt_modes, direct_kkt_oscillates
+from ..kkt import kkt_modes
 from ..linear.linearise import point_spectra
 from ..linear.spectra import classifiable
 from ..linear.spectra import classify as classify_spectra
@@ -97,16 +96,17 @@ def _one_step_theory(problem: Problem, result: Result) -> tuple[bool, bool, floa
 
 
 def _node_control_theory(problem: Problem, result: Result) -> tuple[bool, bool, float, bool]:
-    """(theory oscillatory, True, largest mode, known) of a node-control point, from `ocpstab.kkt` where it applies."""
+    """(theory oscillatory, dichotomy flag, largest mode, known) of a node-control point (`ocpstab.kkt`).
+
+    Where the theory applies the recurrence is symplectic, its modes in pairs (z, 1/z): the flag is
+    True.  Where it does not (a nonlinear model, continuous dynamics that turn) the point's theory is
+    unknown and the flag False, as for a point that failed.
+    """
     if problem.is_linear_quadratic:
-        try:
-            values = problem.values(result.params)
-            modes = direct_kkt_modes(problem, result.dt, result.scheme, values)
-            oscillates = direct_kkt_oscillates(problem, result.dt, result.scheme, values)
-            return oscillates, True, float(np.max(np.abs(modes), initial=1.0)), True
-        except InputError:  # continuous dynamics that turn: the modes are not classified
-            pass
-    return False, True, math.nan, False
+        found = kkt_modes(problem, result.dt, result.scheme, problem.values(result.params))
+        if found.oscillatory is not None:
+            return found.oscillatory, True, float(np.max(np.abs(found.modes), initial=1.0)), True
+    return False, False, math.nan, False
 
 
 def error_record(exc: BaseException) -> dict[str, Any]:

@@ -86,8 +86,8 @@ def _make_spec(problem, methods, taus, alpha, dt, overrides) -> tuple[SweepSpec,
     nodes = [t for t in taus if isinstance(t, str) and t.endswith(NODES_SUFFIX)]
     if nodes and "indirect" in methods:
         raise InputError(
-            f"`taus`: {', '.join(nodes)} has node controls, a direct transcription only (they couple two steps: "
-            "no one-step indirect scheme); sweep them with methods=('direct',), --method direct"
+            f"`taus` (--scheme): {', '.join(nodes)} has node controls, a direct transcription only (they couple two "
+            "steps: no one-step indirect scheme); sweep them with methods=('direct',) (--method direct)"
         )
     repeated = [m for i, m in enumerate(methods) if m in methods[:i]] + [
         t if isinstance(t, str) else f"tau={t:g}" for i, t in enumerate(taus) if t in taus[:i]

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..problem import MAX_STEPS, Problem
-from ..scheme import NODES_SUFFIX, RKScheme, Scheme
+from ..scheme import NODES_SUFFIX, RK_SCHEME_NAMES, RKScheme, Scheme
 
 __all__ = [
     "FIELDS",
@@ -97,10 +97,12 @@ def scheme_entry(value: object) -> float | str:
     if isinstance(value, str):
         try:
             head = value.strip().lower()
-            if head.endswith(NODES_SUFFIX):
-                return RKScheme(head[: -len(NODES_SUFFIX)], controls="nodes").name
+            if head.endswith(NODES_SUFFIX) and head[: -len(NODES_SUFFIX)] in RK_SCHEME_NAMES:
+                return RKScheme(head[: -len(NODES_SUFFIX)], controls="nodes").name  # its own error says why not
             return RKScheme(value.strip()).name
-        except InputError:
+        except InputError as exc:
+            if "`controls`" in str(exc):
+                raise InputError(f"`taus` entry {value!r}: {exc}") from None
             raise InputError(f"`taus` entries must be τ values or Runge-Kutta scheme names, got {value!r}") from None
     return Scheme(value).tau  # type: ignore[arg-type]
 
