@@ -435,3 +435,23 @@ def test_pool_workers_run_blas_on_one_thread():
     parent, worker = (ast.literal_eval(part + "]") for part in proc.stdout.strip().rstrip("]").split("] "))
     assert parent and all(n == 2 for n in parent)  # the parent's BLAS as it was set
     assert worker and all(n == 1 for n in worker)
+
+
+def test_tau_values_and_scheme_names_with_costate_pairings_mix_in_one_sweep(tmp_path):
+    """τ values, preset names and NAME/COSTATE pairings (as strings or RKScheme objects) in one sweep and its resume."""
+    from ocpstab import RKScheme
+    from ocpstab.pipeline import solve
+
+    taus = (RKScheme("radau2", "adjoint"), 0.5, "lobatto3/adjoint", 0.0)
+    grid = {"alpha": (1e-3, 1e-1, 2), "dt": (0.1, 0.2, 2)}
+    sweep = run_sweep(JELLY, methods=("indirect",), taus=taus, **grid, out=tmp_path, jobs=1)
+    assert [r["tau"] for r in sweep.records[::4]] == [0.0, 0.5, "lobatto3/adjoint", "radau2/adjoint"]
+    # each point is the solve of its scheme
+    for r in sweep.records:
+        scheme = RKScheme("radau2", "adjoint") if r["tau"] == "radau2/adjoint" else r["tau"]
+        if r["tau"] == "lobatto3/adjoint":
+            scheme = RKScheme("lobatto3", "lobatto-iiib3")
+        alone = solve(JELLY, r["dt"], scheme, {"alpha": r["alpha"]})
+        assert alone.status.value == r["status"]
+    again = run_sweep(JELLY, methods=("indirect",), taus=taus, **grid, out=tmp_path, jobs=1, resume=True)
+    assert records_equal(again.records, sweep.records)

@@ -29,6 +29,7 @@ from ._spec import (
     parse_range,
     plan_columns,
     point_key,
+    point_order,
     scheme_entry,
 )
 from ._store import Appender, ResumeState, check_resume_path, read_resume
@@ -130,9 +131,11 @@ def run_sweep(
     problem : Problem
         The model.
     methods : sequence of {"indirect", "direct"}
-    taus : sequence of float or str
-        State τ of each scheme, or a Runge–Kutta scheme's name (``gauss2``, ``radau3``, …; the
-        same-tableau indirect scheme, and the direct transcription of the tableau).
+    taus : sequence of float, str or RKScheme
+        State τ of each scheme, or a Runge–Kutta scheme (``gauss2``, ``radau3``, …: the same-tableau
+        indirect scheme, and the direct transcription of the tableau; ``radau2/adjoint`` or an
+        `RKScheme` with a costate tableau for another indirect pairing; ``trapezoidal-nodes`` for
+        controls at the nodes, direct only).  The table lists the τ values first, then the names.
     alpha, dt : (lo, hi, n)
         Log-spaced ranges.
     overrides : mapping, optional
@@ -337,7 +340,7 @@ def _run(
             appender.close()
         if bar is not None:
             bar.close()
-    records.sort(key=point_key)
+    records.sort(key=point_order)
     sweep = Sweep(spec, tuple(records), tuple(notes), time.perf_counter() - start, folder)
     if folder is not None or hooks.plot is not None:
         sweep = with_theory(sweep, problem)

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..problem import MAX_STEPS, Problem
-from ..scheme import NODES_SUFFIX, RK_SCHEME_NAMES, RKScheme, Scheme
+from ..scheme import RKScheme, Scheme, as_scheme
 
 __all__ = [
     "FIELDS",
@@ -26,6 +26,7 @@ __all__ = [
     "parse_range",
     "plan_columns",
     "point_key",
+    "point_order",
     "scheme_entry",
     "scheme_of",
 ]
@@ -85,33 +86,31 @@ def parse_range(text: str, argument: str) -> tuple[float, float, int]:
 
 def scheme_entry(value: object) -> float | str:
     """A sweep's scheme entry: τ as a float, or a Runge–Kutta scheme's name (``gauss2``, ``radau3``, …,
-    ``lobatto2-nodes`` with node controls).
+    ``radau2/adjoint`` with a costate pairing, ``lobatto2-nodes`` with node controls).
 
     Raises
     ------
     InputError
-        For a value that is neither a τ in [0, 1] nor a Runge–Kutta preset name.
+        For a value that is neither a τ in [0, 1] nor a Runge–Kutta scheme name (`ocpstab.scheme.as_scheme`).
     """
     if isinstance(value, RKScheme):
         return value.name
     if isinstance(value, str):
         try:
-            head = value.strip().lower()
-            if head.endswith(NODES_SUFFIX) and head[: -len(NODES_SUFFIX)] in RK_SCHEME_NAMES:
-                return RKScheme(head[: -len(NODES_SUFFIX)], controls="nodes").name  # its own error says why not
-            return RKScheme(value.strip()).name
+            scheme = as_scheme(value)
         except InputError as exc:
-            if "`controls`" in str(exc):
+            if "`controls`" in str(exc):  # a known tableau that cannot take node controls: its own reason
                 raise InputError(f"`taus` entry {value!r}: {exc}") from None
-            raise InputError(f"`taus` entries must be τ values or Runge-Kutta scheme names, got {value!r}") from None
+            scheme = None
+        if not isinstance(scheme, RKScheme):  # a τ is given as a number
+            raise InputError(f"`taus` entries must be τ values or Runge-Kutta scheme names, got {value!r}")
+        return scheme.name
     return Scheme(value).tau  # type: ignore[arg-type]
 
 
 def scheme_of(entry: float | str) -> Scheme | RKScheme:
-    """The scheme of a sweep entry (`scheme_entry`)."""
-    if isinstance(entry, str) and entry.endswith(NODES_SUFFIX):
-        return RKScheme(entry[: -len(NODES_SUFFIX)], controls="nodes")
-    return RKScheme(entry) if isinstance(entry, str) else Scheme(entry)
+    """The scheme of a sweep entry (`scheme_entry`): every name it writes is accepted back."""
+    return as_scheme(entry) if isinstance(entry, str) else Scheme(entry)
 
 
 @dataclass(frozen=True)
@@ -202,6 +201,13 @@ def point_key(rec: Mapping[str, Any]) -> tuple[str, float | str, int, float]:
     """The identity of a point: (method, τ or scheme name, N, α)."""
     tau = rec["tau"] if isinstance(rec["tau"], str) else float(rec["tau"])
     return (rec["method"], tau, int(rec["N"]), float(rec["alpha"]))
+
+
+def point_order(rec: Mapping[str, Any]) -> tuple:
+    """The order of the sweep's table: by method, then the τ values before the scheme names, then N and α."""
+    method, tau, N, alpha = point_key(rec)
+    named = isinstance(tau, str)
+    return (method, named, tau if named else "", 0.0 if named else tau, N, alpha)
 
 
 def steps_of(spec: SweepSpec, problem: Problem) -> tuple[float, dict[int, float], list[str]]:
