@@ -9,7 +9,7 @@ from collections.abc import Callable
 
 from ..errors import InputError
 from ..scheme import RK_SCHEME_NAMES, as_tau_scheme
-from ..sweep._spec import scheme_entry
+from ..sweep._spec import names_a_tableau, scheme_entry
 from ._common import add_model_argument, parse_sets
 
 
@@ -99,10 +99,10 @@ def _schemes(args: argparse.Namespace) -> list[float | str]:
     out: list[float | str] = []
     for name in _list(args.scheme, "--scheme"):
         try:
-            out.append(scheme_entry(name))
-        except InputError as exc:
-            if "`controls`" in str(exc):  # a known tableau that cannot take node controls: its reason
-                raise InputError(f"`--scheme` {name!r}: {str(exc).split(': ', 1)[1]}") from None
+            out.append(scheme_entry(name, "--scheme"))
+        except InputError:
+            if names_a_tableau(name):  # a preset with a pairing or controls it cannot take: its own reason
+                raise
             raise InputError(
                 f"`--scheme` must list names among {', '.join(RK_SCHEME_NAMES)} (or NAME-nodes), got {name!r}"
             ) from None

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..problem import MAX_STEPS, Problem
-from ..scheme import RKScheme, Scheme, as_scheme
+from ..scheme import NODES_SUFFIX, RK_SCHEME_NAMES, RKScheme, Scheme, as_scheme
 
 __all__ = [
     "FIELDS",
@@ -84,14 +84,20 @@ def parse_range(text: str, argument: str) -> tuple[float, float, int]:
     return lo, hi, n
 
 
-def scheme_entry(value: object) -> float | str:
+def names_a_tableau(value: str) -> bool:
+    """Whether `value` starts with a Runge–Kutta preset's name (``gauss2``, ``trapezoidal-nodes/adjoint``, …)."""
+    return value.strip().lower().partition("/")[0].removesuffix(NODES_SUFFIX) in RK_SCHEME_NAMES
+
+
+def scheme_entry(value: object, argument: str = "taus") -> float | str:
     """A sweep's scheme entry: τ as a float, or a Runge–Kutta scheme's name (``gauss2``, ``radau3``, …,
     ``radau2/adjoint`` with a costate pairing, ``lobatto2-nodes`` with node controls).
 
     Raises
     ------
     InputError
-        For a value that is neither a τ in [0, 1] nor a Runge–Kutta scheme name (`ocpstab.scheme.as_scheme`).
+        Naming `argument`, for a value that is neither a τ in [0, 1] nor a Runge–Kutta scheme name
+        (`ocpstab.scheme.as_scheme`); a preset's name with a pairing or controls it cannot take says why.
     """
     if isinstance(value, RKScheme):
         return value.name
@@ -99,11 +105,11 @@ def scheme_entry(value: object) -> float | str:
         try:
             scheme = as_scheme(value)
         except InputError as exc:
-            if "`controls`" in str(exc):  # a known tableau that cannot take node controls: its own reason
-                raise InputError(f"`taus` entry {value!r}: {exc}") from None
+            if names_a_tableau(value):
+                raise InputError(f"`{argument}` entry {value!r}: {exc}") from None
             scheme = None
         if not isinstance(scheme, RKScheme):  # a τ is given as a number
-            raise InputError(f"`taus` entries must be τ values or Runge-Kutta scheme names, got {value!r}")
+            raise InputError(f"`{argument}` entries must be τ values or Runge-Kutta scheme names, got {value!r}")
         return scheme.name
     return Scheme(value).tau  # type: ignore[arg-type]
 
