@@ -128,6 +128,16 @@ def ringing_figure(kept: Mapping[str, Any], ringing: Sequence[Mapping[str, Any]]
     return fig
 
 
+def _onset_lines(ax, x: np.ndarray, two: np.ndarray, top: float, panel: tuple[str, str]) -> None:
+    """The lines Δt = 2/γ_nx and 1/γ_nx over `x` and, on the indirect iE panel, the hatched theory region above."""
+    ax.plot(x, two, "k-", lw=1.4, label="Δt = 2/γ_nx")
+    ax.plot(x, two / 2, "k--", lw=1.0, label="Δt = 1/γ_nx")
+    if panel == ("indirect", "iE"):
+        ax.fill_between(
+            x, two, top, facecolor="none", edgecolor="tab:red", hatch="///", lw=0, label="theory: dichotomy lost"
+        )
+
+
 def _classes(ax, points: Sequence[Mapping[str, Any]], xkey: str) -> None:
     for cls, (color, marker) in STYLE.items():
         sel = [p for p in points if p["observed_class"] == cls]
@@ -185,19 +195,7 @@ def phase_figure(phase: Mapping[str, Any], bound: Sequence[Mapping[str, Any]], b
         mesh = ax.pcolormesh(
             alphas, dts, count, cmap="Oranges", vmin=0, vmax=nx, shading="auto", zorder=0, rasterized=True
         )
-        ax.plot(alphas, two, "k-", lw=1.4, label="Δt = 2/γ_nx")
-        ax.plot(alphas, two / 2, "k--", lw=1.0, label="Δt = 1/γ_nx")
-        if panel == ("indirect", "iE"):
-            ax.fill_between(
-                alphas,
-                two,
-                d_hi,
-                facecolor="none",
-                edgecolor="tab:red",
-                hatch="///",
-                lw=0,
-                label="theory: dichotomy lost",
-            )
+        _onset_lines(ax, alphas, two, d_hi, panel)
         _classes(ax, [r for r in records if (r["method"], r["scheme"]) == panel], "alpha")
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -213,20 +211,8 @@ def phase_figure(phase: Mapping[str, Any], bound: Sequence[Mapping[str, Any]], b
     n_all = np.arange(2, 2 * max(p["nx"] for p in bound) + 1)
     two_n = np.array([indirect_ie_max_dt(bound_alpha, int(n)) for n in n_all])
     for ax, panel in zip(axes[1], PANELS):
-        ax.plot(n_all, two_n, "k-", lw=1.4, label="Δt = 2/γ_nx")
-        ax.plot(n_all, two_n / 2, "k--", lw=1.0, label="Δt = 1/γ_nx")
+        _onset_lines(ax, n_all, two_n, 1.0, panel)
         ax.plot(n_all, 0.5 / (n_all + 1.0) ** 2, ":", color="tab:blue", lw=1.4, label="h²/(2κ)")
-        if panel == ("indirect", "iE"):
-            ax.fill_between(
-                n_all,
-                two_n,
-                1.0,
-                facecolor="none",
-                edgecolor="tab:red",
-                hatch="///",
-                lw=0,
-                label="theory: dichotomy lost",
-            )
         _classes(ax, [p for p in bound if (p["method"], p["scheme"]) == panel], "nx")
         ax.set_xscale("log")
         ax.set_yscale("log")
