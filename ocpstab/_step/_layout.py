@@ -127,7 +127,7 @@ def flat(M: ca.MX) -> ca.MX:
     The same column as ``casadi.vec``, but without a reshaped sparsity pattern to compute: about 7
     times cheaper to build for the (n, N) outputs of a map at N = 1e5.
     """
-    return ca.sparsity_cast(M, ca.Sparsity.dense(M.numel(), 1)) if M.is_dense() else ca.vec(M)
+    return _grid(M, M.numel(), 1)
 
 
 #: Steps per expanded block of `map_blocks`.
