@@ -42,7 +42,7 @@ def bounded_lq(seed: int, nx: int, nu: int, width: float) -> Problem:
     )
     free = solve_indirect(Problem.define(name="free", **common), 0.05)
     lo, hi = free.u.min(axis=0), free.u.max(axis=0)
-    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * width + 1e-3
+    mid, half = 0.5 * (lo + hi), (0.5 * width + 1e-3) * (hi - lo) + 1e-12  # relative: a small range binds too
     bounds = [(float(m - h), float(m + h)) for m, h in zip(mid, half)]
     return Problem.define(name=f"bounded_lq_{seed}", control_bounds=bounds, **common)
 
