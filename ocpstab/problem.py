@@ -17,6 +17,7 @@ import numpy as np
 
 from ._define import check_bound_values, check_free, column_of_symbols, expression
 from ._define import control_bounds as control_bounds_of
+from ._endpoints import Endpoints, endpoints
 from ._format import fmt_value
 from .errors import InputError, ModelError
 
@@ -91,8 +92,10 @@ def quadratic_cost(x: ca.SX, u: ca.SX, R: Any, Q: Any, x_target: Any, alpha: ca.
 class Problem:
     """A continuous optimal control problem written with CasADi SX symbols.
 
-    Minimise ∫₀ᵀ L(x, u, p) dt + φ(x(T), p) subject to ẋ = f(x, u, p), x(0) = x0(p).
-    Build one with `Problem.define`; the fields are filled and checked there.
+    Minimise φ₀(x(0), p) + ∫₀ᵀ L(x, u, p) dt + φ(x(T), p) subject to ẋ = f(x, u, p), x(0) = x0(p) on
+    the states whose initial value is fixed, ψ(x(T), p) = 0 and lo ≤ x(T) ≤ hi, over a fixed horizon T
+    or a free one in [T_min, T_max].  Build one with `Problem.define`; the fields are filled and checked
+    there.
 
     Attributes
     ----------
@@ -101,7 +104,14 @@ class Problem:
     x, u, p : casadi.SX
         Columns of the state, control and parameter symbols.
     parameters : tuple of Parameter
-        Parameters in the order of `p`; always contains ``alpha`` and ``T``.
+        Parameters in the order of `p`; always contains ``T`` (the horizon, or the initial guess of a
+        free final time).
+    control_weight : str or None
+        The parameter that weighs the control (``alpha`` by default, when declared): the one the
+        continuation of the indirect method and the α analyses vary; None for a model without one.
+    ends : Endpoints
+        The endpoint conditions (`ocpstab._endpoints.Endpoints`): free initial states and their
+        cost, terminal equality constraints, final-state bounds, a free final time.
     f, L, phi, x0 : casadi.SX
         Dynamics (nx, 1), running cost (1, 1), terminal cost (1, 1) and initial state (nx, 1).
     exact : callable, optional
@@ -131,6 +141,8 @@ class Problem:
     lbu: ca.SX | None = None
     ubu: ca.SX | None = None
     bounded: bool = False
+    control_weight: str | None = "alpha"
+    ends: Endpoints | None = None
 
     # ------------------------------------------------------------------ building
     @classmethod
@@ -149,6 +161,13 @@ class Problem:
         description: str = "",
         exact: ExactSolution | None = None,
         control_bounds: Any = None,
+        control_weight: str | object | None = ...,
+        free_initial_state: Sequence[str] | None = None,
+        initial_cost: Any = None,
+        final_state: Mapping[str, Any] | None = None,
+        terminal_constraints: Any = None,
+        final_state_bounds: Mapping[str, Any] | None = None,
+        final_time: tuple[float, float] | None = None,
     ) -> Problem:
         """Define and validate a problem.
 
@@ -161,9 +180,7 @@ class Problem:
         parameters : sequence
             Each a `Parameter` whose name is that of a declared symbol, or a tuple
             ``(symbol, default)`` / ``(symbol, default, description)`` /
-            ``(symbol, default, description, positive)``.  A parameter named ``alpha``
-            (the control weight swept by ocpstab) is required, and it must enter `dynamics`,
-            `running_cost` or `terminal_cost`.
+            ``(symbol, default, description, positive)``.
         dynamics : casadi.SX
             f(x, u, p), shape (nx, 1).
         running_cost : casadi.SX
@@ -184,6 +201,29 @@ class Problem:
             not named are unbounded) or a sequence of ``(lo, hi)`` pairs, one per control.  Each bound
             is a number (``-inf``/``inf`` for none) or a casadi.SX expression of the declared
             parameters (e.g. ``(-u_max, u_max)``), so a sweep can vary it with ``--set``.
+        control_weight : str or None, optional
+            The parameter that weighs the control, the one the α analyses of ocpstab vary (onset,
+            phase diagrams, the indirect method's continuation); it must enter `dynamics`,
+            `running_cost` or `terminal_cost`.  Default: ``"alpha"`` when a parameter of that name is
+            declared, else None (a model without a control weight: minimum time, a fixed energy).
+        free_initial_state : sequence of str, optional
+            States whose initial value is free: their entries of `initial_state` are only the initial
+            guess, and λ(0) = −∂φ₀/∂x(0) holds there instead.
+        initial_cost : casadi.SX, optional
+            φ₀(x(0), p), scalar, a cost on the free initial states (written in the state symbols).
+        final_state : mapping, optional
+            ``{state name: value}``: fixes x_i(T) at a number or a parameter expression (shorthand for
+            the terminal constraint x_i(T) − value = 0).
+        terminal_constraints : casadi.SX or list, optional
+            ψ(x(T), p) = 0, a column written in the state symbols (nonlinear allowed); with
+            `final_state`, at most nx conditions in all.
+        final_state_bounds : mapping, optional
+            ``{state name: (lo, hi)}``: bounds lo ≤ x_i(T) ≤ hi (numbers, ±inf or parameter expressions).
+        final_time : (float, float), optional
+            (T_min, T_max): the final time T is free in this range (T_max may be inf) and an unknown of
+            every solve; the horizon (``horizon`` or the parameter ``T``) is its initial guess, and the
+            costs may depend on the parameter ``T`` (e.g. ``terminal_cost = T`` for minimum time).  A
+            solve takes the number of steps N instead of Δt (Δt = T/N).
 
         Raises
         ------
@@ -235,8 +275,13 @@ class Problem:
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise ModelError(f"`parameters`: duplicate names {dup}")
-        if "alpha" not in names:
-            raise ModelError("`parameters` must include a parameter named 'alpha' (the control weight ocpstab sweeps)")
+        if control_weight is ...:
+            control_weight = "alpha" if "alpha" in names else None
+        if control_weight is not None and (not isinstance(control_weight, str) or control_weight not in names):
+            raise ModelError(
+                f"`control_weight` must be the name of a declared parameter or None, got {control_weight!r}; "
+                f"parameters: {', '.join(names) or 'none'}"
+            )
         if "T" in names:
             if horizon is not None:
                 raise ModelError("give the horizon either as `horizon` or as a parameter named 'T', not both")
@@ -248,7 +293,7 @@ class Problem:
             symbols.append(ca.SX.sym("T"))
             params.append(Parameter("T", float(horizon), "final time (horizon)", positive=True))
         for par in params:
-            if par.name in ("alpha", "T") and not par.positive:
+            if par.name in (control_weight, "T") and not par.positive:
                 params[params.index(par)] = Parameter(par.name, par.default, par.description, True)
         for par in params:
             _check_default(par, name)
@@ -274,14 +319,28 @@ class Problem:
         lbu, ubu = control_bounds_of(control_bounds, u, p, [q.default for q in params])
         if not (ca.depends_on(f, u) or ca.depends_on(L, u)):
             raise ModelError("the controls enter neither `dynamics` nor `running_cost`")
-        alpha = symbols[names.index("alpha")]
-        if not any(ca.depends_on(e, alpha) for e in (f, L, phi)):
-            raise ModelError(
-                "`parameters`: 'alpha' (the control weight every analysis of ocpstab varies) enters neither "
-                "`dynamics`, `running_cost` nor `terminal_cost`; use it as the weight of the control, "
-                "e.g. running_cost = ... + alpha/2 * u**2"
-            )
+        if control_weight is not None:
+            weight = symbols[names.index(control_weight)]
+            if not any(ca.depends_on(e, weight) for e in (f, L, phi)):
+                raise ModelError(
+                    f"`control_weight`: '{control_weight}' (the control weight the α analyses of ocpstab vary) "
+                    "enters neither `dynamics`, `running_cost` nor `terminal_cost`; use it as the weight of the "
+                    f"control, e.g. running_cost = ... + {control_weight}/2 * u**2, or declare control_weight=None"
+                )
         p_default = [q.default for q in params]
+        ends = endpoints(
+            x=x,
+            p=p,
+            p_default=p_default,
+            state_names=state_names,
+            free_initial_state=free_initial_state,
+            initial_cost=initial_cost,
+            final_state=final_state,
+            terminal_constraints=terminal_constraints,
+            final_state_bounds=final_state_bounds,
+            final_time=final_time,
+            horizon_default=next(q.default for q in params if q.name == "T"),
+        )
         x0_default = np.asarray(ca.Function("x0", [p], [x0])(p_default), dtype=float).ravel()
         if not np.all(np.isfinite(x0_default)):
             raise ModelError(f"`initial_state` must be finite at the default parameters, got {x0_default.tolist()}")
@@ -291,7 +350,11 @@ class Problem:
             not ca.depends_on(ca.jacobian(f, xu), xu)
             and not ca.depends_on(ca.hessian(L, xu)[0], xu)
             and not ca.depends_on(ca.hessian(phi, x)[0], x)
+            and not ca.depends_on(ca.hessian(ends.initial_cost, x)[0], x)
+            and not ca.depends_on(ca.jacobian(ends.psi, x), x)
         )
+        nu_psi = ca.SX.sym("nu", ends.n_psi)
+        Phi = phi + ca.dot(nu_psi, ends.psi)  # the endpoint function φ + νᵀψ, whose gradient is λ_N
         lam = ca.SX.sym("lam", nx)
         H = L + ca.dot(lam, f)
         # the control-algebraic equation ∇ᵤH = 0 determines u only if ∂²H/∂u² can be invertible
@@ -303,6 +366,15 @@ class Problem:
             "x0": ca.Function("x0", [p], [x0], ["p"], ["x0"]),
             "dphi": ca.Function("dphi", [x, p], [ca.gradient(phi, x)], ["x", "p"], ["dphi"]),
             "bounds": ca.Function("bounds", [p], [lbu, ubu], ["p"], ["lbu", "ubu"]),
+            "terminal": ca.Function(
+                "terminal", [x, nu_psi, p], [ca.gradient(Phi, x), ends.psi, Phi], ["x", "nu", "p"],
+                ["dPhi", "psi", "Phi"],
+            ),
+            "initial": ca.Function(
+                "initial", [x, p], [ends.initial_cost, ca.gradient(ends.initial_cost, x)], ["x", "p"],
+                ["phi0", "dphi0"],
+            ),
+            "final_bounds": ca.Function("final_bounds", [p], [ends.lbxN, ends.ubxN], ["p"], ["lbx", "ubx"]),
             "ham": ca.Function(
                 "ham",
                 [x, u, lam, p],
@@ -331,6 +403,8 @@ class Problem:
             lbu=lbu,
             ubu=ubu,
             bounded=any(not (e.is_constant() and math.isinf(float(e))) for e in ca.vertsplit(ca.vertcat(lbu, ubu))),
+            control_weight=control_weight,
+            ends=ends,
         )
 
     # ------------------------------------------------------------------ properties
@@ -365,12 +439,64 @@ class Problem:
 
     @property
     def is_linear_quadratic(self) -> bool:
-        """True when f is affine, L, φ are at most quadratic in (x, u) and no control is bounded.
+        """True when f, ψ are affine, L, φ, φ₀ at most quadratic in (x, u), nothing is bounded and T is fixed.
 
         A bounded problem is piecewise linear-quadratic at best: its optimality conditions are
-        nonsmooth, so it is solved and analysed as a nonlinear one.
+        nonsmooth, so it is solved and analysed as a nonlinear one; a free final time multiplies the
+        dynamics by an unknown.
         """
-        return self.linear_quadratic and not self.has_bounds
+        return self.linear_quadratic and not self.has_bounds and not self.final_bounded and not self.free_time
+
+    @property
+    def free_time(self) -> bool:
+        """True when the final time T is an unknown in `final_time` (T_min, T_max)."""
+        return self.ends is not None and self.ends.final_time is not None
+
+    @property
+    def final_time(self) -> tuple[float, float] | None:
+        """(T_min, T_max) of a free final time, None for a fixed horizon."""
+        return None if self.ends is None else self.ends.final_time
+
+    @property
+    def n_terminal(self) -> int:
+        """Number of terminal equality constraints ψ(x(T), p) = 0."""
+        return 0 if self.ends is None else self.ends.n_psi
+
+    @property
+    def free_initial(self) -> tuple[int, ...]:
+        """Indices of the states whose initial value is free."""
+        return () if self.ends is None else self.ends.free_initial
+
+    @property
+    def final_bounded(self) -> bool:
+        """True when some final state has a finite bound."""
+        return self.ends is not None and self.ends.final_bounded
+
+    @property
+    def has_endpoint_conditions(self) -> bool:
+        """True when the problem has any endpoint condition beyond x(0) = x0(p) and a free x(T) at a fixed T."""
+        return bool(self.n_terminal or self.free_initial or self.final_bounded or self.free_time)
+
+    def final_state_bounds(self, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """Numeric (lower, upper) bounds of the final state at parameter values `values`, each (nx,).
+
+        Raises
+        ------
+        InputError
+            When a bound is NaN or a lower bound exceeds its upper bound at these values.
+        """
+        lb, ub = (
+            np.asarray(v, dtype=float).ravel() for v in self.functions["final_bounds"](self.parameter_vector(values))
+        )
+        for i, name in enumerate(self.state_names):
+            if math.isnan(lb[i]) or math.isnan(ub[i]):
+                raise InputError(f"`final_state_bounds` of state '{name}' are NaN at these parameter values")
+            if lb[i] > ub[i]:
+                raise InputError(
+                    f"`final_state_bounds` of state '{name}': lower {lb[i]:g} > upper {ub[i]:g} "
+                    "at these parameter values"
+                )
+        return lb, ub
 
     @property
     def has_bounds(self) -> bool:

@@ -57,6 +57,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import casadi as ca
 import numpy as np
 
 from ..problem import Problem
@@ -64,7 +65,9 @@ from ..scheme import RKScheme, Scheme
 from ._layout import BLOCK as BLOCK
 from ._layout import Layout as Layout
 from ._layout import StepFunctions as StepFunctions
+from ._layout import direct_tail as direct_tail
 from ._layout import flat as flat
+from ._layout import indirect_tail as indirect_tail
 from ._layout import map_blocks as map_blocks
 from ._nodes import NodeStep as NodeStep
 from ._rk import RKStep as RKStep
@@ -83,7 +86,10 @@ __all__ = [
     "Step",
     "StepFunctions",
     "TauStep",
+    "direct_tail",
     "flat",
+    "free_time_parameters",
+    "indirect_tail",
     "map_blocks",
     "model_parameters",
     "multipliers_from_nodal",
@@ -91,6 +97,7 @@ __all__ = [
     "split_parameters",
     "step_for",
     "step_functions",
+    "time_index",
 ]
 
 #: The step of every τ-scheme.
@@ -115,3 +122,18 @@ def parameter_vector(problem: Problem, dt: float, scheme: Scheme | RKScheme, val
 def model_parameters(problem: Problem, P):
     """The model parameters p: the last entries of P (symbolic or numeric), whatever the scheme."""
     return P[P.shape[0] - problem.p.numel() :]
+
+
+def time_index(problem: Problem, P) -> int:
+    """Index in P of the model parameter T."""
+    return P.shape[0] - problem.p.numel() + problem.parameter_names.index("T")
+
+
+def free_time_parameters(problem: Problem, P: ca.MX, T: ca.MX, N: int) -> ca.MX:
+    """P of a free final time: Δt = T/N and the model parameter T replaced by the unknown `T` (symbolic).
+
+    Every per-step Function reads Δt and the model parameters from P, so this one substitution
+    gives the time-scaled dynamics x_n − x_{n−1} = (T/N) f and costs that contain T.
+    """
+    i = time_index(problem, P)
+    return ca.vertcat(T / N, P[1:i], T, P[i + 1 :])

@@ -20,7 +20,7 @@ def _grid(v: ca.MX, n: int, m: int) -> ca.MX:
 # ---------------------------------------------------------------------- layout
 @dataclass(frozen=True)
 class Layout:
-    """The interleaved unknowns w = [node_0, local_1, node_1, …, local_N, node_N].
+    """The interleaved unknowns w = [node_0, local_1, node_1, …, local_N, node_N, tail].
 
     Attributes
     ----------
@@ -30,11 +30,15 @@ class Layout:
         Unknowns per step between two nodes (nu for a one-stage scheme).
     N : int
         Number of steps.
+    n_tail : int
+        Unknowns after the last node that belong to no step: the multipliers ν of the terminal
+        constraints (indirect) and a free final time T (both methods, last).
     """
 
     n_node: int
     n_local: int
     N: int
+    n_tail: int = 0
 
     @property
     def n_block(self) -> int:
@@ -49,32 +53,44 @@ class Layout:
     @property
     def size(self) -> int:
         """Number of unknowns."""
-        return self.n_node + self.N * self.n_block
+        return self.n_node + self.N * self.n_block + self.n_tail
+
+    @property
+    def last_node(self) -> int:
+        """Index in w of the first entry of node N."""
+        return self.N * self.n_block
 
     def windows(self, w: ca.MX) -> ca.MX:
         """The (n_window, N) matrix whose column n−1 is step n's window (symbolic)."""
         nb, N = self.n_block, self.N
-        return ca.vertcat(_grid(w[: N * nb], nb, N), _grid(w[self.n_node :], nb, N)[self.n_local :, :])
+        tail = w[self.n_node : self.n_node + N * nb] if self.n_tail else w[self.n_node :]
+        return ca.vertcat(_grid(w[: N * nb], nb, N), _grid(tail, nb, N)[self.n_local :, :])
 
     def nodes(self, w: ca.MX) -> ca.MX:
         """The (n_node, N + 1) matrix of the nodes (symbolic)."""
-        blocks = _grid(w[self.n_node :], self.n_block, self.N)
+        rest = w[self.n_node : self.n_node + self.N * self.n_block] if self.n_tail else w[self.n_node :]
+        blocks = _grid(rest, self.n_block, self.N)
         return ca.horzcat(w[: self.n_node], blocks[self.n_local :, :])
+
+    def tail(self, w):
+        """The unknowns after the last node (symbolic or numeric)."""
+        return w[self.size - self.n_tail : self.size]
 
     def window_offsets(self) -> np.ndarray:
         """Index in w of the first entry of each step's window."""
         return np.arange(self.N, dtype=np.int64) * self.n_block
 
-    def pack(self, nodes: np.ndarray, local: np.ndarray) -> np.ndarray:
-        """w from nodes (N + 1, n_node) and local blocks (N, n_local)."""
+    def pack(self, nodes: np.ndarray, local: np.ndarray, tail: np.ndarray | None = None) -> np.ndarray:
+        """w from nodes (N + 1, n_node), local blocks (N, n_local) and the tail (n_tail; zeros when None)."""
         nodes = np.asarray(nodes, dtype=float).reshape(self.N + 1, self.n_node)
         local = np.asarray(local, dtype=float).reshape(self.N, self.n_local)
-        return np.concatenate([nodes[0], np.hstack([local, nodes[1:]]).ravel()])
+        end = np.zeros(self.n_tail) if tail is None else np.asarray(tail, dtype=float).reshape(self.n_tail)
+        return np.concatenate([nodes[0], np.hstack([local, nodes[1:]]).ravel(), end])
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(nodes (N + 1, n_node), local (N, n_local)) from w."""
+        """(nodes (N + 1, n_node), local (N, n_local)) from w (the tail left out: `tail`)."""
         w = np.asarray(w, dtype=float).ravel()
-        blocks = w[self.n_node :].reshape(self.N, self.n_block)
+        blocks = w[self.n_node : self.n_node + self.N * self.n_block].reshape(self.N, self.n_block)
         return np.vstack([w[: self.n_node], blocks[:, self.n_local :]]), blocks[:, : self.n_local].copy()
 
 
@@ -98,6 +114,10 @@ class StepFunctions:
         bound multipliers ν of a bounded control (zero on a free arc).
     running_cost : casadi.Function
         ``(window, P) -> l`` on the indirect window: the step's running cost.
+    lagrangian : casadi.Function
+        ``(window, P) -> ℓ`` on the indirect window: the part of the step's discrete Lagrangian that
+        depends on Δt and the model parameters, Δt Σᵢ bᵢ H(Xᵢ, Uᵢ, Λᵢ) (Δt H at the τ-points for a
+        τ-scheme); its derivative in T is the step's share of the free-final-time condition.
     point : casadi.Function
         ``(window, P) -> (x, u, λ)`` on the indirect window: where the continuous Hamiltonian matrix
         of the step is taken (the τ-points; for s stages the b-weighted means of the stages).
@@ -109,6 +129,17 @@ class StepFunctions:
     control_gradient: ca.Function
     running_cost: ca.Function
     point: ca.Function
+    lagrangian: ca.Function | None = None
+
+
+def indirect_tail(problem: Problem) -> int:
+    """Unknowns after the last node of the indirect layout: the terminal multipliers ν and a free T."""
+    return problem.n_terminal + int(problem.free_time)
+
+
+def direct_tail(problem: Problem) -> int:
+    """Unknowns after the last node of the direct layout: a free final time T."""
+    return int(problem.free_time)
 
 
 # ---------------------------------------------------------------------- the per-problem cache of built steps

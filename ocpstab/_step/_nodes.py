@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..problem import Problem
-from ._layout import Layout, cached_step
+from ._layout import Layout, cached_step, direct_tail
 from ._rk import RKStep, _combination, n_scheme_parameters, split, tableau_of
 
 
@@ -107,7 +107,9 @@ class NodeStep:
 
     def direct_layout(self, problem: Problem, N: int) -> Layout:
         """Node (x, u), local [X_1 … X_s, U_2 … U_{s−1}]."""
-        return Layout(problem.nx + problem.nu, self.stages * problem.nx + (self.stages - 2) * problem.nu, N)
+        return Layout(
+            problem.nx + problem.nu, self.stages * problem.nx + (self.stages - 2) * problem.nu, N, direct_tail(problem)
+        )
 
     def n_constraints(self, problem: Problem) -> int:
         """Constraints per step: G_1 … G_s, g_n."""

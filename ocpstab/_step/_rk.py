@@ -32,7 +32,7 @@ import casadi as ca
 import numpy as np
 
 from ..problem import Problem
-from ._layout import Layout, StepFunctions, cached_step
+from ._layout import Layout, StepFunctions, cached_step, direct_tail, indirect_tail
 
 
 def n_scheme_parameters(s: int) -> int:
@@ -121,7 +121,9 @@ def _build(problem: Problem, s: int) -> StepFunctions:
         "step_point", [zi, P], [_combination(b, X), _combination(b, U), _combination(b, Lam)], ["window", "P"],
         ["x", "u", "lam"],
     )  # fmt: skip
-    return StepFunctions(state, euler_lagrange, nodal, control_gradient, running_cost, point)
+    h = dt * _combination(b, [q[3] for q in parts])
+    lagrangian = ca.Function("step_lagrangian", [zi, P], [h], ["window", "P"], ["l"])
+    return StepFunctions(state, euler_lagrange, nodal, control_gradient, running_cost, point, lagrangian)
 
 
 @dataclass(frozen=True)
@@ -144,11 +146,11 @@ class RKStep:
 
     def indirect_layout(self, problem: Problem, N: int) -> Layout:
         """Node (x, λ), local [X_1 … X_s, Λ_1 … Λ_s, U_1 … U_s]."""
-        return Layout(2 * problem.nx, self.stages * (2 * problem.nx + problem.nu), N)
+        return Layout(2 * problem.nx, self.stages * (2 * problem.nx + problem.nu), N, indirect_tail(problem))
 
     def direct_layout(self, problem: Problem, N: int) -> Layout:
         """Node x, local [X_1 … X_s, U_1 … U_s]."""
-        return Layout(problem.nx, self.stages * (problem.nx + problem.nu), N)
+        return Layout(problem.nx, self.stages * (problem.nx + problem.nu), N, direct_tail(problem))
 
     def n_constraints(self, problem: Problem) -> int:
         """Constraints per step of the direct transcription: G_1 … G_s, g_n."""

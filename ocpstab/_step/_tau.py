@@ -9,7 +9,7 @@ import numpy as np
 
 from ..problem import Problem
 from ..scheme import tau_point
-from ._layout import Layout, StepFunctions, cached_step
+from ._layout import Layout, StepFunctions, cached_step, direct_tail, indirect_tail
 
 #: Number of leading entries of P that belong to the scheme and the step: Δt, τ, τ_λ.
 N_SCHEME_PARAMETERS = 3
@@ -67,7 +67,9 @@ def _build(problem: Problem) -> StepFunctions:
         "step_running_cost", [zi, P], [dt * problem.functions["L"](xmi, ui, p)], ["window", "P"], ["l"]
     )
     point = ca.Function("step_point", [zi, P], [xmi, ui, lm], ["window", "P"], ["x", "u", "lam"])
-    return StepFunctions(state, euler_lagrange, nodal, control_gradient, running, point)
+    *_, h = problem.functions["ham"](xmi, ui, lm, p)
+    lagrangian = ca.Function("step_lagrangian", [zi, P], [dt * h], ["window", "P"], ["l"])
+    return StepFunctions(state, euler_lagrange, nodal, control_gradient, running, point, lagrangian)
 
 
 def step_functions(problem: Problem) -> StepFunctions:
@@ -95,11 +97,11 @@ class TauStep:
 
     def indirect_layout(self, problem: Problem, N: int) -> Layout:
         """w = [z_0, u_1, z_1, …, u_N, z_N], z = (x, λ)."""
-        return Layout(2 * problem.nx, problem.nu, N)
+        return Layout(2 * problem.nx, problem.nu, N, indirect_tail(problem))
 
     def direct_layout(self, problem: Problem, N: int) -> Layout:
         """w = [x_0, u_1, x_1, …, u_N, x_N]."""
-        return Layout(problem.nx, problem.nu, N)
+        return Layout(problem.nx, problem.nu, N, direct_tail(problem))
 
     def n_constraints(self, problem: Problem) -> int:
         """Constraints per step of the direct transcription: g_n (nx)."""

@@ -52,6 +52,11 @@ def _scatter(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> tupl
     return sparsity, lambda values: ca.mtimes(S, values)
 
 
+def _nonzeros(e: ca.SX) -> ca.SX:
+    """The structural non-zeros of `e` as a column (0 × 1 when there are none)."""
+    return ca.vertcat(*e.nonzeros()) if e.nnz() else ca.SX(0, 1)
+
+
 def derivative_functions(
     problem: Problem, layout: Layout, w: ca.MX, P: ca.MX, step: Step = TAU_STEP
 ) -> tuple[ca.Function, ca.Function, ca.Function]:
@@ -76,7 +81,10 @@ def derivative_functions(
     nx, N = problem.nx, layout.N
     nz = layout.n_window
     nc = step.n_constraints(problem)  # constraints per step
-    nw, ng = layout.size, nx + N * nc
+    free = set(problem.free_initial)
+    fixed = [i for i in range(nx) if i not in free]
+    n0, npsi = len(fixed), problem.n_terminal
+    nw, ng = layout.size, n0 + N * nc + npsi
     state = step.functions(problem).state
     z = ca.SX.sym("window", nz)
     P_s = ca.SX.sym("P", P.numel())
@@ -91,55 +99,75 @@ def derivative_functions(
     d_jac = ca.Function("direct_step_jac", [z, P_s], [g_s, ca.vertcat(*jac_loc.nonzeros())])
     d2 = ca.Function("direct_step_d2", [z, lam_s, sig_s, P_s], [ca.vertcat(*hess_loc.nonzeros())])
 
+    # the endpoint block: the initial and terminal costs and constraints, a function of v = [x_0, x_N]
+    v = ca.SX.sym("ends", 2 * nx)
+    ps = ca.SX.sym("p", problem.p.numel())
+    x0s, xNs = v[:nx], v[nx:]
+    target = problem.functions["x0"](ps)
+    phi0_s, _ = problem.functions["initial"](x0s, ps)
+    _, psi_s, _ = problem.functions["terminal"](xNs, ca.SX.zeros(npsi), ps)
+    cost_e = phi0_s + problem.functions["phi"](xNs, ps)
+    g_e = ca.vertcat(*[x0s[i] - target[i] for i in fixed], psi_s)
+    lam_e = ca.SX.sym("lam_ends", n0 + npsi)
+    grad_e = ca.jacobian(cost_e, v).T
+    jac_e = ca.jacobian(g_e, v)
+    hess_e = ca.triu(ca.hessian(sig_s * cost_e + ca.dot(lam_e, g_e), v)[0])
+    e_grad = ca.Function("ends_grad", [v, ps], [cost_e, _nonzeros(grad_e)])
+    e_jac = ca.Function("ends_jac", [v, ps], [ca.vec(g_e), _nonzeros(jac_e)])
+    e_d2 = ca.Function("ends_d2", [v, lam_e, sig_s, ps], [_nonzeros(hess_e)])
+
     Z = layout.windows(w)
     p = model_parameters(problem, P)
     Lrow, grads = map_blocks(d_grad, N, [Z], [P])
     G, jnz = map_blocks(d_jac, N, [Z], [P])
     lamg = ca.MX.sym("lam_g", ng)
     lamf = ca.MX.sym("lam_f")
-    Lam = ca.reshape(lamg[nx:], nc, N)
+    Lam = ca.reshape(lamg[n0 : n0 + N * nc], nc, N)
     (hnz,) = map_blocks(d2, N, [Z, Lam], [lamf, P])
 
     steps = np.arange(N, dtype=np.int64)
     offset = layout.window_offsets()  # global index of z_n[0]
+    xo = layout.last_node  # index of x_N: the last node is (x_N, …)
+    ends = ca.vertcat(w[:nx], w[xo : xo + nx])
+    # global index of each entry of v (x_0 before x_N, so an upper triangle in v is one in w)
+    v_index = np.concatenate([np.arange(nx), xo + np.arange(nx)])
+    # global row of each endpoint constraint: the fixed initial states first, the ψ's last
+    e_row = np.concatenate([np.arange(n0), ng - npsi + np.arange(npsi)]).astype(np.int64)
+
+    def triplets(sp: ca.Sparsity) -> tuple[np.ndarray, np.ndarray]:
+        r, c = sp.get_triplet()
+        return np.array(r, dtype=np.int64), np.array(c, dtype=np.int64)
 
     # ---------------- objective and gradient
-    xo = nw - layout.n_node  # index of x_N: the last node is (x_N, …)
-    xN = w[xo : xo + nx]
-    phi = problem.functions["phi"](xN, p)
-    xs = ca.SX.sym("x", nx)
-    ps = ca.SX.sym("p", problem.p.numel())
-    phi_sx = problem.functions["phi"](xs, ps)
-    dphi = ca.Function("dphi", [xs, ps], [ca.gradient(phi_sx, xs)])(xN, p)
-    f = ca.sum2(Lrow) + phi
-    gr = np.array(grad_loc.sparsity().get_triplet()[0], dtype=np.int64)
-    rows = np.concatenate([(offset[:, None] + gr[None, :]).ravel(), xo + np.arange(nx)])
+    cost_end, grad_end = e_grad(ends, p)
+    f = ca.sum2(Lrow) + cost_end
+    gr, _ = triplets(grad_loc.sparsity())
+    ge, _ = triplets(grad_e.sparsity())
+    rows = np.concatenate([(offset[:, None] + gr[None, :]).ravel(), v_index[ge]])
     sp_g, to_g = _scatter(rows, np.zeros_like(rows), (nw, 1))
-    grad = to_g(ca.vertcat(flat(grads), dphi))
+    grad = to_g(ca.vertcat(flat(grads), grad_end))
     grad_f = ca.Function("nlp_grad_f", [w, P], [f, ca.densify(ca.MX(sp_g, grad))], ["x", "p"], ["f", "grad_f_x"])
 
     # ---------------- constraints and Jacobian
-    x0 = problem.functions["x0"](p)
-    g = ca.vertcat(w[:nx] - x0, flat(G))
-    jsp = jac_loc.sparsity()
-    jr, jc = np.array(jsp.get_triplet()[0], dtype=np.int64), np.array(jsp.get_triplet()[1], dtype=np.int64)
-    rows = np.concatenate([np.arange(nx), (nx + steps[:, None] * nc + jr[None, :]).ravel()])
-    cols = np.concatenate([np.arange(nx), (offset[:, None] + jc[None, :]).ravel()])
+    g_end, jac_end = e_jac(ends, p)
+    g = ca.vertcat(*([g_end[:n0]] if n0 else []), flat(G), *([g_end[n0:]] if npsi else []))
+    jr, jc = triplets(jac_loc.sparsity())
+    er, ec = triplets(jac_e.sparsity())
+    rows = np.concatenate([(n0 + steps[:, None] * nc + jr[None, :]).ravel(), e_row[er]])
+    cols = np.concatenate([(offset[:, None] + jc[None, :]).ravel(), v_index[ec]])
     sp_j, to_j = _scatter(rows, cols, (ng, nw))
-    jvals = to_j(ca.vertcat(ca.DM.ones(nx), flat(jnz)))
+    jvals = to_j(ca.vertcat(flat(jnz), jac_end))
     jac_g = ca.Function("nlp_jac_g", [w, P], [g, ca.MX(sp_j, jvals)], ["x", "p"], ["g", "jac_g_x"])
 
     # ---------------- Hessian of the Lagrangian (upper triangle)
-    hsp = hess_loc.sparsity()
-    hr, hc = np.array(hsp.get_triplet()[0], dtype=np.int64), np.array(hsp.get_triplet()[1], dtype=np.int64)
-    hphi = ca.triu(ca.hessian(phi_sx, xs)[0])
-    tsp = hphi.sparsity()
-    tr_, tc_ = np.array(tsp.get_triplet()[0], dtype=np.int64), np.array(tsp.get_triplet()[1], dtype=np.int64)
-    tvals = ca.Function("hphi", [xs, ps], [ca.vertcat(*hphi.nonzeros())])(xN, p) if tsp.nnz() else ca.MX(0, 1)
-    rows = np.concatenate([(offset[:, None] + hr[None, :]).ravel(), xo + tr_])
-    cols = np.concatenate([(offset[:, None] + hc[None, :]).ravel(), xo + tc_])
+    hr, hc = triplets(hess_loc.sparsity())
+    tr_, tc_ = triplets(hess_e.sparsity())
+    lam_end = ca.vertcat(*([lamg[:n0]] if n0 else []), *([lamg[ng - npsi :]] if npsi else []))
+    tvals = e_d2(ends, lam_end, lamf, p) if hess_e.nnz() else ca.MX(0, 1)
+    rows = np.concatenate([(offset[:, None] + hr[None, :]).ravel(), v_index[tr_]])
+    cols = np.concatenate([(offset[:, None] + hc[None, :]).ravel(), v_index[tc_]])
     sp_h, to_h = _scatter(rows, cols, (nw, nw))
-    hvals = to_h(ca.vertcat(flat(hnz), lamf * tvals))
+    hvals = to_h(ca.vertcat(flat(hnz), tvals))
     hess_lag = ca.Function(
         "nlp_hess_l", [w, P, lamf, lamg], [ca.MX(sp_h, hvals)], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
     )

@@ -53,6 +53,7 @@ class Start:
     multipliers: np.ndarray | None = None
     vector: np.ndarray | None = None
     default: bool = False
+    terminal_multipliers: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -92,6 +93,10 @@ class Outcome:
         For an s-stage scheme: the stage states ``x`` and stage costates ``lam`` (N s, nx) of the
         solution (the window of the discrete Euler–Lagrange equations it satisfies); None for a
         τ-scheme.
+    endpoint : dict or None
+        For a problem with endpoint conditions: ``terminal_multipliers`` ν (n_psi,), ``final_time``
+        (the solved T, or None when T is fixed), and where they apply ``final_bound_multipliers``
+        (nx,) and ``time_multiplier`` (the multiplier of T's bounds, −∂ℒ/∂T).
     """
 
     x: np.ndarray
@@ -109,6 +114,7 @@ class Outcome:
     stats: dict[str, Any] = field(default_factory=dict)
     bound_multipliers: np.ndarray | None = None
     stages: dict[str, np.ndarray] | None = None
+    endpoint: dict[str, Any] | None = None
 
     @property
     def finite(self) -> bool:

@@ -87,7 +87,17 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .._step import TAU_STEP, Layout, Step, flat, map_blocks, model_parameters, parameter_vector
+from .._step import (
+    TAU_STEP,
+    Layout,
+    Step,
+    flat,
+    free_time_parameters,
+    map_blocks,
+    model_parameters,
+    parameter_vector,
+    time_index,
+)
 from ..errors import InputError
 from ..problem import Problem
 from ..scheme import RKScheme, Scheme, as_scheme
@@ -152,7 +162,7 @@ class DirectTranscription:
     objective: ca.Function
     ipopt_options: dict
     control_index: np.ndarray
-    derivatives: tuple = field(repr=False)
+    derivatives: tuple | None = field(repr=False)
     step: Step = TAU_STEP
     _warm: dict = field(default_factory=dict, repr=False)
 
@@ -167,8 +177,28 @@ class DirectTranscription:
 
     @property
     def n_constraints(self) -> int:
-        """Number of equality constraints, nx + N × (constraints per step)."""
-        return self.problem.nx + self.N * self.step.n_constraints(self.problem)
+        """Number of equality constraints: the fixed initial states, N × (constraints per step), the ψ's."""
+        problem = self.problem
+        return len(fixed_initial(problem)) + self.N * self.step.n_constraints(problem) + problem.n_terminal
+
+    def bounds(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """(lbx, ubx) of the decision variables at P (controls, final state, free T), None where nothing is bounded."""
+        problem = self.problem
+        if not (problem.has_bounds or problem.final_bounded or problem.free_time):
+            return None
+        p = np.asarray(model_parameters(problem, np.asarray(P, dtype=float)), dtype=float)
+        lbx, ubx = np.full(self.size, -np.inf), np.full(self.size, np.inf)
+        if problem.has_bounds:
+            lb, ub = (np.asarray(b, dtype=float).ravel() for b in problem.functions["bounds"](p))
+            lbx[self.control_index] = lb
+            ubx[self.control_index] = ub
+        if problem.final_bounded:
+            last = self.layout.last_node
+            lo, hi = (np.asarray(b, dtype=float).ravel() for b in problem.functions["final_bounds"](p))
+            lbx[last : last + problem.nx], ubx[last : last + problem.nx] = lo, hi
+        if problem.free_time:
+            lbx[-1], ubx[-1] = problem.final_time
+        return lbx, ubx
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Split the decision variables into x (N+1, nx) and u (N s, nu)."""
@@ -182,9 +212,9 @@ class DirectTranscription:
         u, stage_x = self.step.direct_parts(self.problem, local)
         return nodes, u, stage_x
 
-    def pack(self, x: np.ndarray, local: np.ndarray) -> np.ndarray:
-        """w from the nodes (nodal x; (x, u) with node controls) and the local blocks (N, n_local)."""
-        return self.layout.pack(x, local)
+    def pack(self, x: np.ndarray, local: np.ndarray, tail: np.ndarray | None = None) -> np.ndarray:
+        """w from the nodes (nodal x; (x, u) with node controls), the local blocks (N, n_local) and a free T."""
+        return self.layout.pack(x, local, tail)
 
     def warm_solver(self) -> ca.Function:
         """The same NLP with Ipopt's warm-start options added (built once, on first use)."""
@@ -195,7 +225,7 @@ class DirectTranscription:
         return hit
 
 
-def _nlpsol(nlp: dict, derivatives: tuple, ipopt: Mapping[str, Any]) -> ca.Function:
+def _nlpsol(nlp: dict, derivatives: tuple | None, ipopt: Mapping[str, Any]) -> ca.Function:
     opts = {
         "ipopt": dict(ipopt),
         "print_time": False,
@@ -206,7 +236,7 @@ def _nlpsol(nlp: dict, derivatives: tuple, ipopt: Mapping[str, Any]) -> ca.Funct
         # failed one, a "Failed to calculate multipliers" warning on standard error
         "calc_lam_p": False,
     }
-    if STRUCTURED and not EXPAND:
+    if STRUCTURED and not EXPAND and derivatives is not None:
         grad_f, jac_g, hess_lag = derivatives
         opts.update({"grad_f": grad_f, "jac_g": jac_g})
         if ipopt.get("hessian_approximation", "exact") == "exact":
@@ -216,28 +246,42 @@ def _nlpsol(nlp: dict, derivatives: tuple, ipopt: Mapping[str, Any]) -> ca.Funct
 
 
 def _transcribe(problem: Problem, N: int, ipopt_options: dict, step: Step = TAU_STEP) -> DirectTranscription:
-    nx = problem.nx
+    nx, npsi = problem.nx, problem.n_terminal
+    fixed = fixed_initial(problem)
     layout = step.direct_layout(problem, N)
     steps = step.functions(problem)
     nc = step.n_constraints(problem)
     w = ca.MX.sym("w", layout.size)
     P = ca.MX.sym("P", steps.state.size1_in(1))
-    p = model_parameters(problem, P)
+    # a free final time is the last decision variable: Δt = T/N and the parameter T are replaced by it
+    Pe = free_time_parameters(problem, P, w[layout.size - 1], N) if problem.free_time else P
+    p = model_parameters(problem, Pe)
     Z = layout.windows(w)
-    G, Lrow = map_blocks(steps.state, N, [Z], [P])
-    xN = w[layout.size - layout.n_node : layout.size - layout.n_node + nx]  # the last node is (x_N, …)
-    g = ca.vertcat(w[:nx] - problem.functions["x0"](p), flat(G))
-    J = ca.sum2(Lrow) + problem.functions["phi"](xN, p)
-    derivatives = derivative_functions(problem, layout, w, P, step)
+    G, Lrow = map_blocks(steps.state, N, [Z], [Pe])
+    last = layout.last_node
+    x0, xN = w[:nx], w[last : last + nx]  # the last node is (x_N, …)
+    target = problem.functions["x0"](p)
+    head = x0 - target if len(fixed) == nx else x0[fixed] - target[fixed]
+    _, psi, _ = problem.functions["terminal"](xN, ca.MX.zeros(npsi), p)
+    g = ca.vertcat(*([head] if fixed else []), flat(G), *([psi] if npsi else []))
+    phi0, _ = problem.functions["initial"](x0, p)
+    J = phi0 + ca.sum2(Lrow) + problem.functions["phi"](xN, p)
+    # a free T couples every step: nlpsol derives the NLP itself then
+    derivatives = None if problem.free_time else derivative_functions(problem, layout, w, P, step)
     lam_g = ca.MX.sym("lam_g", g.numel())
     lam_x = ca.MX.sym("lam_x", layout.size)
     # ∇ℒ by CasADi's reverse-mode AD of the NLP graph, independent of the assembled derivatives Ipopt uses
     # (and quicker to evaluate than them)
     grad = ca.gradient(J + ca.dot(lam_g, g) + ca.dot(lam_x, w), w)
     kkt = ca.Function("kkt", [w, lam_g, lam_x, P], [g, grad], ["w", "lam_g", "lam_x", "P"], ["g", "grad_lagrangian"])
-    mu = -ca.reshape(lam_g[nx:], nc, N)
-    (lam_prev,) = map_blocks(steps.nodal, N, [Z, mu], [P])
-    nodal = ca.Function("nodal_costates", [w, lam_g, P], [ca.horzcat(lam_prev, problem.functions["dphi"](xN, p))])
+    n0 = len(fixed)
+    mu = -ca.reshape(lam_g[n0 : n0 + N * nc], nc, N)
+    (lam_prev,) = map_blocks(steps.nodal, N, [Z, mu], [Pe])
+    # λ_N = ∇ₓΦ(x_N, ν) + the multiplier of the final state's bounds (ν = λ_g of ψ, in CasADi's sign)
+    nu = lam_g[n0 + N * nc :] if npsi else ca.MX(0, 1)
+    dPhi, _, _ = problem.functions["terminal"](xN, nu, p)
+    lam_N = dPhi + lam_x[last : last + nx]
+    nodal = ca.Function("nodal_costates", [w, lam_g, lam_x, P], [ca.horzcat(lam_prev, lam_N)])
     nlp = {"x": w, "p": P, "f": J, "g": g}
     return DirectTranscription(
         problem=problem,
@@ -254,6 +298,12 @@ def _transcribe(problem: Problem, N: int, ipopt_options: dict, step: Step = TAU_
         derivatives=derivatives,
         step=step,
     )
+
+
+def fixed_initial(problem: Problem) -> list[int]:
+    """Indices of the states whose initial value is fixed (the rows of g_0)."""
+    free = set(problem.free_initial)
+    return [i for i in range(problem.nx) if i not in free]
 
 
 @dataclass(frozen=True)
@@ -317,14 +367,19 @@ class Direct(Method):
             if start.vector.size != tr.size:
                 raise InputError(f"`guess` vector must have {tr.size} entries for N = {tr.N}, got {start.vector.size}")
             return start.vector, None
+        problem = tr.problem
+        tail = [float(P[time_index(problem, P)])] if problem.free_time else None  # the horizon: T's guess
         if tr.step.shared_controls:
-            w0 = tr.pack(*tr.step.direct_start(tr.problem, P, start.x, start.u))
+            w0 = tr.pack(*tr.step.direct_start(problem, P, start.x, start.u), tail)
         else:
-            w0 = tr.pack(start.x, tr.step.direct_local(tr.problem, P, start.x, start.u))
+            w0 = tr.pack(start.x, tr.step.direct_local(problem, P, start.x, start.u), tail)
         if start.lam is None:
             return w0, None
-        mu = tr.step.warm_multipliers(tr.problem, P, start.lam, start.multipliers)
-        lam_g = -np.concatenate([start.lam[0], np.asarray(mu, dtype=float).ravel()])
+        mu = tr.step.warm_multipliers(problem, P, start.lam, start.multipliers)
+        nu = np.zeros(problem.n_terminal) if start.terminal_multipliers is None else start.terminal_multipliers
+        lam_g = np.concatenate(
+            [-start.lam[0][fixed_initial(problem)], -np.asarray(mu, dtype=float).ravel(), np.ravel(nu)]
+        )
         return w0, (lam_g if np.all(np.isfinite(lam_g)) else None)
 
     def run(self, tr: DirectTranscription, P: np.ndarray, start: Start, scheme: Scheme | RKScheme) -> Outcome:
@@ -334,14 +389,10 @@ class Direct(Method):
         solver = tr.warm_solver() if use_warm else tr.solver
         args: dict[str, Any] = {"x0": w0, "p": P, "lbg": 0.0, "ubg": 0.0}
         problem = tr.problem
-        bounded = problem.has_bounds
+        box = tr.bounds(P)
+        bounded = box is not None
         if bounded:
-            lb, ub = (
-                np.asarray(b, dtype=float).ravel() for b in problem.functions["bounds"](model_parameters(problem, P))
-            )
-            lbx, ubx = np.full(tr.size, -np.inf), np.full(tr.size, np.inf)
-            lbx[tr.control_index] = lb
-            ubx[tr.control_index] = ub
+            lbx, ubx = box
             args.update(lbx=lbx, ubx=ubx)
             # a start outside the box is moved into it (Ipopt would push it anyway)
             args["x0"] = np.clip(w0, lbx, ubx)
@@ -359,7 +410,7 @@ class Direct(Method):
         lam_x = np.asarray(out["lam_x"]).ravel() if bounded else np.zeros(tr.size)
         ipopt_ok = bool(st.get("success", False))
         polished = False
-        if bounded and ipopt_ok and self.polish:
+        if problem.has_bounds and ipopt_ok and self.polish:
             better = _polish(tr, P, w, lam_g, lam_x, lbx, ubx)
             if better is not None:
                 out, (w, lam_g, lam_x), polished = better[0], better[1:], True
@@ -374,17 +425,32 @@ class Direct(Method):
             viol = float(np.max(np.abs(np.asarray(g)), initial=0.0))
             dual = float(np.max(np.abs(np.asarray(grad)), initial=0.0))
             if bounded:
-                viol = max(viol, _bound_residual(w[tr.control_index], lam_x[tr.control_index], lb, ub))
-            lam = np.asarray(tr.nodal(w, lam_g, P)).T.reshape(N + 1, nx)
+                viol = max(viol, _bound_residual(w, lam_x, lbx, ubx))
+            lam = np.asarray(tr.nodal(w, lam_g, lam_x, P)).T.reshape(N + 1, nx)
             scale = max(1.0, float(np.max(np.abs(w), initial=0.0)), float(np.max(np.abs(lam_g), initial=0.0)))
         else:
             viol = dual = math.inf
             lam = np.full((N + 1, nx), np.nan)
             scale = 1.0
         x, u, stage_x = tr.parts(w)
-        mult = -lam_g[nx:].reshape(N, -1)
+        fixed = fixed_initial(problem)
+        n0, npsi = len(fixed), problem.n_terminal
+        mult = -lam_g[n0 : lam_g.size - npsi].reshape(N, -1)
+        lam0_multiplier = lam[0].copy()
+        lam0_multiplier[fixed] = -lam_g[:n0]
+        endpoint = None
+        if problem.has_endpoint_conditions:
+            last = tr.layout.last_node
+            endpoint = {
+                "terminal_multipliers": lam_g[lam_g.size - npsi :].copy(),
+                "final_time": float(w[-1]) if problem.free_time else None,
+            }
+            if problem.final_bounded:
+                endpoint["final_bound_multipliers"] = lam_x[last : last + nx].copy()
+            if problem.free_time:
+                endpoint["time_multiplier"] = float(lam_x[-1])
         nu_bound = None
-        if bounded:
+        if problem.has_bounds:
             # ν = λ_x[u]/(Δt b_i) = −∇ᵤH at the control (no Δt factor; b = 1 for a τ-scheme)
             nu_bound = _per_control(lam_x[tr.control_index], tr.step.control_weights(P, N), N)
         stats = {
@@ -393,13 +459,14 @@ class Direct(Method):
             "constraint_violation": viol,
             "lagrangian_gradient": dual,
             "lam_nodal": lam,
-            "lam0_multiplier": -lam_g[:nx],
+            "lam0_multiplier": lam0_multiplier,
             "equivalent_indirect_scheme": self.pairing(scheme).name,
             "warm_start": use_warm,
             "active_set_polish": polished,
             "unknowns": tr.size,
         }
         return Outcome(
+            endpoint=endpoint,
             bound_multipliers=nu_bound,
             x=x,
             u=u,
@@ -472,7 +539,8 @@ def _polish(tr: DirectTranscription, P, w, lam_g, lam_x, lbx, ubx, rounds: int =
     for _ in range(rounds):
         held = state != 0
         fixed = np.where(state > 0, ub, lb)
-        lbx2, ubx2 = np.full(tr.size, -np.inf), np.full(tr.size, np.inf)
+        lbx2, ubx2 = lbx.copy(), ubx.copy()  # the other bounds (final state, T) stay
+        lbx2[idx], ubx2[idx] = -np.inf, np.inf
         lbx2[idx[held]] = ubx2[idx[held]] = fixed[held]
         x0[idx[held]] = fixed[held]
         out = solver(x0=x0, p=P, lbg=0.0, ubg=0.0, lbx=lbx2, ubx=ubx2, lam_g0=g0, lam_x0=m0)

@@ -28,7 +28,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .._step import TAU_STEP, Layout, Step, parameter_vector, split_parameters
+from .._step import TAU_STEP, Layout, Step, parameter_vector, split_parameters, time_index
 from ..errors import InputError
 from ..linear.dichotomy import free_arc_dichotomy
 from ..problem import Problem
@@ -86,6 +86,7 @@ class IndirectTranscription:
     step: Step = TAU_STEP
     order: np.ndarray | None = None
     newton_calls: int = 1
+    time_gradient: ca.Function | None = None
 
     @property
     def size(self) -> int:
@@ -108,9 +109,15 @@ class IndirectTranscription:
         u, stages = self.step.indirect_parts(self.problem, local)
         return nodes[:, :nx].copy(), nodes[:, nx:].copy(), u, stages
 
-    def pack(self, x: np.ndarray, lam: np.ndarray, local: np.ndarray) -> np.ndarray:
-        """w from nodal x, λ and the local blocks (N, n_local): the controls u for a τ-scheme (inverse of `unpack`)."""
-        return self.layout.pack(np.hstack([x, lam]), local)
+    def pack(self, x: np.ndarray, lam: np.ndarray, local: np.ndarray, tail: np.ndarray | None = None) -> np.ndarray:
+        """w from nodal x, λ, the local blocks (N, n_local; the controls u for a τ-scheme) and the tail [ν, T]."""
+        return self.layout.pack(np.hstack([x, lam]), local, tail)
+
+    def endpoint(self, w: np.ndarray) -> tuple[np.ndarray, float | None]:
+        """The terminal multipliers ν (n_psi,) and the free final time T (None when T is fixed) of w."""
+        tail = np.asarray(self.layout.tail(np.asarray(w, dtype=float).ravel()), dtype=float)
+        npsi = self.problem.n_terminal
+        return tail[:npsi].copy(), (float(tail[npsi]) if self.problem.free_time else None)
 
 
 def continuation_path(alpha: float, path: Sequence[float] | str | None) -> list[float]:
@@ -197,6 +204,35 @@ def _free_arcs_lose_dichotomy(problem: Problem, P: np.ndarray) -> bool:
     values = dict(zip(problem.parameter_names, (float(v) for v in p)))
     counts = free_arc_dichotomy(problem, float(dt), Scheme(float(tau), float(tau_lam)), values)
     return counts is not None and counts[0] != counts[1]
+
+
+def _endpoint_values(tr: IndirectTranscription, w: np.ndarray, P: np.ndarray, lam: np.ndarray, x: np.ndarray) -> dict:
+    """The endpoint outputs of an indirect solution: ν, the final-state bound multipliers, T and its multiplier.
+
+    The bound multiplier of a final state is λ_N − ∇ₓΦ(x_N, ν) (zero where the state is inside its bounds);
+    that of T is −∂ℒ/∂T (zero where T is inside [T_min, T_max]).
+    """
+    problem = tr.problem
+    nu, T = tr.endpoint(w)
+    out: dict = {"terminal_multipliers": nu, "final_time": T}
+    finite = bool(np.all(np.isfinite(w)))
+    Pe = np.array(P, dtype=float)
+    if T is not None:
+        Pe[0], Pe[time_index(problem, Pe)] = T / tr.N, T
+    p = Pe[len(Pe) - problem.p.numel() :]
+    if problem.final_bounded:
+        if finite:
+            dPhi = np.asarray(problem.functions["terminal"](x[-1], nu, p)[0], dtype=float).ravel()
+            lo, hi = (np.asarray(v, dtype=float).ravel() for v in problem.functions["final_bounds"](p))
+            mult = lam[-1] - dPhi
+            # exact zeros inside the bounds, where the transversality row is λ_N − ∇ₓΦ = 0 itself
+            inside = (x[-1] > lo + 1e-9 * np.maximum(1, np.abs(lo))) & (x[-1] < hi - 1e-9 * np.maximum(1, np.abs(hi)))
+            out["final_bound_multipliers"] = np.where(inside, 0.0, mult)
+        else:
+            out["final_bound_multipliers"] = np.full(problem.nx, np.nan)
+    if T is not None:
+        out["time_multiplier"] = -float(tr.time_gradient(w, P)) if finite else math.nan
+    return out
 
 
 #: Options of the Ipopt fallback of ``continuation="auto"`` (bounded effort).
@@ -291,7 +327,7 @@ class Indirect(Method):
         rf = make_rootfinder(self.solver, system.root_residual, options, jacobian=system.root_jacobian)
         return IndirectTranscription(
             problem, N, layout, system.residual, rf, system.cost, system.control_gradient, self.solver, step,
-            system.order, calls,
+            system.order, calls, system.time_gradient,
         )  # fmt: skip
 
     def cache_key(self) -> str:
@@ -306,7 +342,15 @@ class Indirect(Method):
                 raise InputError(f"`guess` vector must have {tr.size} entries for N = {tr.N}, got {start.vector.size}")
             return start.vector
         lam = start.lam if start.lam is not None else np.zeros_like(start.x)
-        return tr.pack(start.x, lam, tr.step.indirect_local(tr.problem, P, start.x, lam, start.u))
+        problem = tr.problem
+        tail = []
+        if problem.n_terminal:
+            nu = start.terminal_multipliers
+            tail.append(np.zeros(problem.n_terminal) if nu is None else np.asarray(nu, dtype=float).ravel())
+        if problem.free_time:
+            tail.append([float(P[time_index(problem, P)])])  # the horizon: the initial guess of T
+        end = np.concatenate(tail) if tail else None
+        return tr.pack(start.x, lam, tr.step.indirect_local(problem, P, start.x, lam, start.u), end)
 
     def _attempt(self, tr: IndirectTranscription, w0: np.ndarray, P: np.ndarray) -> _Attempt:
         begin = time.perf_counter()
@@ -383,7 +427,9 @@ class Indirect(Method):
         nu_bound = None
         if problem.has_bounds and finite:
             nu_bound = -np.asarray(tr.control_gradient(final.w, P)).T.reshape(u.shape[0], problem.nu)
+        endpoint = _endpoint_values(tr, final.w, P, lam, x) if problem.has_endpoint_conditions else None
         return Outcome(
+            endpoint=endpoint,
             stages=stages,
             bound_multipliers=nu_bound,
             x=x,
@@ -402,8 +448,10 @@ class Indirect(Method):
         )
 
     def _continue(self, tr, w0, P, attempts, final):
-        """Walk α down to the target, each solve warm-started from the last accepted one."""
-        alpha_index = len(P) - tr.problem.p.numel() + tr.problem.parameter_names.index("alpha")
+        """Walk the control weight α down to the target, each solve warm-started from the last accepted one."""
+        if tr.problem.control_weight is None:
+            return final, []  # no control weight to continue in
+        alpha_index = len(P) - tr.problem.p.numel() + tr.problem.parameter_names.index(tr.problem.control_weight)
         alpha = float(P[alpha_index])
         queue = [*continuation_path(alpha, self.continuation), alpha]
         total = len(queue)
