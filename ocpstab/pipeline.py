@@ -48,6 +48,7 @@ from .scheme import MP, RKScheme, Scheme, as_scheme
 __all__ = [
     "MEMORY_CAP",
     "active_set",
+    "grid",
     "memory_cap",
     "memory_estimate",
     "solve",
@@ -61,20 +62,23 @@ __all__ = [
 
 def solve(
     problem: Problem,
-    dt: float,
+    dt: float | None = None,
     scheme: Scheme | RKScheme | float | str = MP,
     params: Mapping[str, object] | None = None,
     *,
     method: str | Method = "indirect",
     guess: Any = None,
+    steps: int | None = None,
 ) -> Result:
     """Solve one discretised optimal control problem with one method.
 
     Parameters
     ----------
     problem : Problem
-    dt : float
-        Time step Δt; must divide the horizon T (to 1e-9 relative; then snapped to T/N).
+    dt : float, optional
+        Time step Δt; must divide the horizon T (to 1e-9 relative; then snapped to T/N).  Give
+        either `dt` or `steps`; a problem with a free final time takes `steps` only (its Δt = T/N
+        is an unknown).
     scheme : Scheme, RKScheme, float or str
         The scheme: a τ-scheme (a Scheme, a τ value, or ``"MP"``, ``"iE"``, ``"eE"``) or a
         Runge–Kutta scheme (an RKScheme, or a preset name such as ``"gauss2"``, ``"radau3"``,
@@ -91,6 +95,9 @@ def solve(
         (N s, nu)) and optionally nodal ``lam``, or the method's raw unknown vector.  Default: x0(p)
         held over the horizon, zero costates and controls.  Stage states and costates of an
         s-stage scheme start from the nodal values interpolated to the stage times.
+    steps : int, optional
+        The number of steps N, instead of `dt` (Δt = T/N); required for a free final time, whose
+        initial guess is the parameter T.
 
     Returns
     -------
@@ -109,19 +116,54 @@ def solve(
     m = method_for(method)
     scheme = m.check_scheme(as_scheme(scheme))
     values = problem.values(params)
+    if problem.free_time and isinstance(guess, Result) and (guess.endpoint or {}).get("T") is not None:
+        values = {**values, "T": float(guess.endpoint["T"])}  # a guess's final time starts the free one
     bounds = problem.control_bounds(values) if problem.has_bounds else None
-    N = problem.steps(values, dt)
-    dt = values["T"] / N  # accepted to 1e-9 relative; snapped so that t_N = T exactly
+    if problem.final_bounded:
+        problem.final_state_bounds(values)  # NaN or lo > hi at these values: refused before any work
+    N, dt = grid(problem, values, dt, steps)
     P = parameter_vector(problem, dt, scheme, values)
     t_u = scheme.control_times(np.linspace(0.0, N * dt, N + 1), dt)
     start = _start(problem, N, P, guess, bounds, t_u)
     check_memory(problem, m, N, scheme)
     tr, build_s = cached_transcription(m, problem, N, step_for(scheme))
     outcome = m.run(tr, P, start, scheme)
+    T = (outcome.endpoint or {}).get("final_time")
+    if T is not None and math.isfinite(T) and T > 0:  # a free final time: the solved horizon and its step
+        values, dt = {**values, "T": T}, T / N
     result = _result(problem, m, scheme, values, dt, N, build_s, outcome, bounds)
     if problem.exact is None:
         return result
     return replace(result, closed_form=closed_form_comparison(problem, result))
+
+
+def grid(problem: Problem, values: Mapping[str, float], dt: float | None, steps: int | None) -> tuple[int, float]:
+    """(N, Δt) of a solve from `dt` or `steps` (validated; Δt snapped to T/N, T the horizon or its guess).
+
+    Raises
+    ------
+    InputError
+        When both or neither are given, when a problem with a free final time is given `dt`, or
+        when either is invalid.
+    """
+    if steps is not None:
+        if dt is not None:
+            raise InputError("give either `dt` (--dt) or `steps` (--steps), not both")
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_STEPS:
+            raise InputError(f"`steps` (--steps) must be an integer N ≥ 1 (at most {MAX_STEPS:.0e}), got {steps!r}")
+        return int(steps), float(values["T"]) / int(steps)
+    if problem.free_time:
+        lo, hi = problem.final_time
+        raise InputError(
+            f"model '{problem.name}' has a free final time T in [{lo:g}, {hi:g}]: its step Δt = T/N is an "
+            f"unknown, so give the number of steps `steps` (--steps N) instead of `dt` (--dt)"
+            if dt is not None
+            else f"model '{problem.name}' has a free final time: give the number of steps `steps` (--steps N)"
+        )
+    if dt is None:
+        raise InputError("give the time step `dt` (--dt) or the number of steps `steps` (--steps)")
+    N = problem.steps(values, dt)
+    return N, values["T"] / N  # accepted to 1e-9 relative; snapped so that t_N = T exactly
 
 
 def transcribe(
@@ -256,7 +298,10 @@ def _start(
         same = guess.u.shape[0] == nc  # controls of another scheme with as many rows are used as they are
         u = _finite(guess.u, "u") if same else _resampled(guess, t_u)
         mult = guess.multipliers if guess.multipliers is not None and lam is not None and same else None
-        return Start(_finite(guess.x, "x"), u, lam, mult)
+        nu = (guess.endpoint or {}).get("terminal_multipliers")
+        if nu is None or np.shape(nu) != (problem.n_terminal,) or not np.all(np.isfinite(nu)):
+            nu = None
+        return Start(_finite(guess.x, "x"), u, lam, mult, terminal_multipliers=nu)
     if isinstance(guess, Mapping):
         missing = {"x", "u"} - set(guess)
         if missing:
@@ -363,6 +408,8 @@ def _result(
         bound_multipliers=out.bound_multipliers,
         active=None if bounds is None else active_set(out.u, *bounds, out.bound_multipliers),
         control_bounds=bounds,
+        control_weight=problem.control_weight,
+        endpoint=_endpoint(problem, values, out),
     )
     verdict, reason = dichotomy_verdict(problem, result)
     # a control entering H linearly (∂²H/∂u² structurally singular, solvable only directly) has no
@@ -376,6 +423,31 @@ def _result(
     was = f" (solver outcome: {status.value})" if status is not Status.SUCCESS else ""
     message = f"{out.solver_message}{was}. {flag.explanation} {reason}"
     return replace(result, success=False, status=flag, message=message, stats={**stats, "dichotomy": reason})
+
+
+def _endpoint(problem: Problem, values: Mapping[str, float], out: Outcome) -> dict[str, Any] | None:
+    """`Result.endpoint`: the endpoint conditions in force and their multipliers (see `ocpstab.Result`)."""
+    if not problem.has_endpoint_conditions:
+        return None
+    got = out.endpoint or {}
+    ends = problem.ends
+    endpoint: dict[str, Any] = {}
+    if problem.n_terminal:
+        endpoint["terminal_constraints"] = list(ends.psi_labels)
+        nu = got.get("terminal_multipliers")
+        endpoint["terminal_multipliers"] = np.full(problem.n_terminal, np.nan) if nu is None else np.asarray(nu)
+    if problem.free_initial:
+        endpoint["free_initial_state"] = [problem.state_names[i] for i in problem.free_initial]
+    if problem.final_bounded:
+        lo, hi = problem.final_state_bounds(values)
+        endpoint["final_state_bounds"] = {"lower": lo, "upper": hi}
+        mult = got.get("final_bound_multipliers")
+        endpoint["final_bound_multipliers"] = np.full(problem.nx, np.nan) if mult is None else np.asarray(mult)
+    endpoint["T"] = float(values["T"])
+    if problem.free_time:
+        endpoint["final_time_bounds"] = np.array(problem.final_time, dtype=float)
+        endpoint["time_multiplier"] = got.get("time_multiplier", math.nan)
+    return endpoint
 
 
 def _stages(pairing: Scheme | RKScheme, t: np.ndarray, dt: float, stages: dict | None) -> dict | None:

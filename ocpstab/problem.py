@@ -293,7 +293,7 @@ class Problem:
             symbols.append(ca.SX.sym("T"))
             params.append(Parameter("T", float(horizon), "final time (horizon)", positive=True))
         for par in params:
-            if par.name in (control_weight, "T") and not par.positive:
+            if par.name in ("alpha", "T") and not par.positive:
                 params[params.index(par)] = Parameter(par.name, par.default, par.description, True)
         for par in params:
             _check_default(par, name)
@@ -367,11 +367,17 @@ class Problem:
             "dphi": ca.Function("dphi", [x, p], [ca.gradient(phi, x)], ["x", "p"], ["dphi"]),
             "bounds": ca.Function("bounds", [p], [lbu, ubu], ["p"], ["lbu", "ubu"]),
             "terminal": ca.Function(
-                "terminal", [x, nu_psi, p], [ca.gradient(Phi, x), ends.psi, Phi], ["x", "nu", "p"],
+                "terminal",
+                [x, nu_psi, p],
+                [ca.gradient(Phi, x), ends.psi, Phi],
+                ["x", "nu", "p"],
                 ["dPhi", "psi", "Phi"],
             ),
             "initial": ca.Function(
-                "initial", [x, p], [ends.initial_cost, ca.gradient(ends.initial_cost, x)], ["x", "p"],
+                "initial",
+                [x, p],
+                [ends.initial_cost, ca.gradient(ends.initial_cost, x)],
+                ["x", "p"],
                 ["phi0", "dphi0"],
             ),
             "final_bounds": ca.Function("final_bounds", [p], [ends.lbxN, ends.ubxN], ["p"], ["lbx", "ubx"]),

@@ -138,6 +138,16 @@ class Result(Summarised):
         ``lam`` at `t`, `t_u`, `t_lam`) and ``error_vs_exact`` (their max abs errors), or
         ``exact_error`` (why the closed form could not be used at this point); None for a
         model without one.
+    control_weight : str or None
+        The parameter that weighs the control (`alpha` reads it); None for a model without one.
+    endpoint : dict or None
+        For a problem with endpoint conditions (`ENDPOINT_KEYS`, each also a key of `to_dict`):
+        ``terminal_constraints`` (one label per ψ), ``terminal_multipliers`` ν (n_psi,) with
+        λ_N = ∇ₓ(φ + νᵀψ)(x_N) (plus the final-state bound multipliers), ``free_initial_state``
+        (names), ``final_state_bounds`` {``lower``, ``upper``} and ``final_bound_multipliers``
+        (nx; λ_N − ∇ₓ(φ + νᵀψ), zero inside the bounds), ``T`` (the final time: solved when free)
+        with ``final_time_bounds`` [T_min, T_max] and ``time_multiplier`` (−∂ℒ/∂T, zero inside
+        them) for a free final time.  None for a problem with x(0) fixed and x(T) free.
     """
 
     t: np.ndarray
@@ -168,6 +178,8 @@ class Result(Summarised):
     control_bounds: tuple[np.ndarray, np.ndarray] | None = None
     closed_form: dict[str, Any] | None = None
     stages: dict[str, np.ndarray] | None = None
+    control_weight: str | None = "alpha"
+    endpoint: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if self.pairing is None:
@@ -180,8 +192,10 @@ class Result(Summarised):
 
     @property
     def alpha(self) -> float:
-        """The control weight α."""
-        return self.params["alpha"]
+        """The control weight α: the value of the model's `control_weight` parameter (NaN for a model without one)."""
+        if self.control_weight is None:
+            return math.nan
+        return self.params[self.control_weight]
 
     def raise_for_status(self) -> Result:
         """Return self if successful, else raise `SolveFailed` with the message."""
@@ -195,7 +209,7 @@ class Result(Summarised):
             ("model", self.model or "?"),
             ("method", self.method),
             ("scheme", self.scheme.name),
-            ("alpha", fmt_value(self.params.get("alpha"))),
+            ("alpha" if self.control_weight in (None, "alpha") else self.control_weight, fmt_value(self.alpha)),
             ("dt", fmt_value(self.dt)),
             ("N", str(self.N)),
             ("status", self.status.value),
@@ -288,7 +302,11 @@ class Result(Summarised):
             if self.control_bounds is None
             else {"lower": self.control_bounds[0], "upper": self.control_bounds[1]},
             "stages": self.stages,
+            "control_weight": self.control_weight,
         }
+        for key in ENDPOINT_KEYS:
+            if self.endpoint is not None and key in self.endpoint:
+                out[key] = self.endpoint[key]
         for key in CLOSED_FORM_KEYS:
             if self.closed_form is not None and key in self.closed_form:
                 out[key] = self.closed_form[key]
@@ -399,6 +417,8 @@ class Result(Summarised):
                 control_bounds=_bounds(data.get("control_bounds")),
                 closed_form=_closed_form(data),
                 stages=_stage_values(data.get("stages")),
+                control_weight=data.get("control_weight", "alpha"),
+                endpoint=_endpoint(data),
             )
             _check_shapes(result)
             return result
@@ -406,6 +426,37 @@ class Result(Summarised):
             if isinstance(exc, InputError):
                 raise InputError(f"{where}: {exc}") from None
             raise InputError(f"{where} is not a well-formed result: {type(exc).__name__}: {exc}") from None
+
+
+#: Keys `Result.endpoint` may hold, written by `Result.to_dict` after ``stages``.
+ENDPOINT_KEYS = (
+    "terminal_constraints", "terminal_multipliers", "free_initial_state", "final_state_bounds",
+    "final_bound_multipliers", "T", "final_time_bounds", "time_multiplier",
+)  # fmt: skip
+
+
+def _endpoint(data: Mapping[str, Any]) -> dict[str, Any] | None:
+    """`Result.endpoint` from the keys of a serialised result (None when it has none of them)."""
+    if not any(k in data for k in ENDPOINT_KEYS):
+        return None
+    out: dict[str, Any] = {}
+    for key in ENDPOINT_KEYS:
+        if key not in data:
+            continue
+        value = data[key]
+        if key in ("terminal_multipliers", "final_bound_multipliers"):
+            out[key] = _optional(value)
+        elif key == "final_time_bounds":  # an unbounded T_max is written as null
+            out[key] = (
+                None if value is None else np.array([_float(value[0]), math.inf if value[1] is None else value[1]])
+            )
+        elif key == "final_state_bounds":
+            out[key] = None if value is None else dict(zip(("lower", "upper"), _bounds(value)))
+        elif key in ("T", "time_multiplier"):
+            out[key] = None if value is None else _float(value)
+        else:
+            out[key] = None if value is None else [str(v) for v in value]
+    return out
 
 
 #: Keys `Result.closed_form` may hold, written last by `Result.to_dict`.

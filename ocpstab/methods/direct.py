@@ -266,8 +266,7 @@ def _transcribe(problem: Problem, N: int, ipopt_options: dict, step: Step = TAU_
     g = ca.vertcat(*([head] if fixed else []), flat(G), *([psi] if npsi else []))
     phi0, _ = problem.functions["initial"](x0, p)
     J = phi0 + ca.sum2(Lrow) + problem.functions["phi"](xN, p)
-    # a free T couples every step: nlpsol derives the NLP itself then
-    derivatives = None if problem.free_time else derivative_functions(problem, layout, w, P, step)
+    derivatives = derivative_functions(problem, layout, w, P, step)
     lam_g = ca.MX.sym("lam_g", g.numel())
     lam_x = ca.MX.sym("lam_x", layout.size)
     # ∇ℒ by CasADi's reverse-mode AD of the NLP graph, independent of the assembled derivatives Ipopt uses

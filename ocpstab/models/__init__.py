@@ -13,6 +13,7 @@ from typing import Any
 
 from ..errors import ModelError
 from ..problem import Problem
+from .classic import brachistochrone, double_integrator, min_time_double_integrator
 from .heat import heat
 from .jellyfish import jellyfish, jellyfish_exact
 from .jellyfish_bounded import jellyfish_bounded
@@ -20,11 +21,14 @@ from .pendulum import pendulum, pendulum_bounded
 
 __all__ = [
     "MODELS",
+    "brachistochrone",
+    "double_integrator",
     "heat",
     "jellyfish",
     "jellyfish_bounded",
     "jellyfish_exact",
     "load_model",
+    "min_time_double_integrator",
     "model_options",
     "pendulum",
     "pendulum_bounded",
@@ -38,6 +42,9 @@ MODELS: dict[str, Callable[..., Problem]] = {
     "pendulum": pendulum,
     "pendulum-bounded": pendulum_bounded,
     "heat": heat,
+    "double-integrator": double_integrator,
+    "min-time-double-integrator": min_time_double_integrator,
+    "brachistochrone": brachistochrone,
 }
 
 # Loaded problems are cached so that repeated loads give the same object (the

@@ -74,9 +74,16 @@ def jellyfish_exact(t: np.ndarray, values: Mapping[str, float]) -> dict[str, np.
     lam_p = -(m * a + b * vt) / (m * g * g)
     v_p = (s * vt - beta * a) / (g * g)
     E = np.exp(-g * T)
-    det = bmg * E * E - bpg
-    D1 = ((vo - v_p) * E + bpg * lam_p) / det
-    C2 = (-bmg * E * lam_p - (vo - v_p)) / det
+    if "vf" in values:
+        # fixed final velocity v(T) = v_f instead of λ(T) = 0: the same modes, the constants from
+        # v(0) = v_o and v(T) = v_f (a 2 × 2 system solved in closed form, finite as E → 0)
+        vf = values["vf"]
+        D1 = ((vo - v_p) * E - (vf - v_p)) / (bmg * (E * E - 1.0))
+        C2 = (E * (vf - v_p) - (vo - v_p)) / (bpg * (E * E - 1.0))
+    else:
+        det = bmg * E * E - bpg
+        D1 = ((vo - v_p) * E + bpg * lam_p) / det
+        C2 = (-bmg * E * lam_p - (vo - v_p)) / det
     e_end = np.exp(-g * (T - t))
     e_start = np.exp(-g * t)
     v = D1 * bmg * e_end + C2 * bpg * e_start + v_p
@@ -100,15 +107,32 @@ def _check_exact_arguments(t: object, values: object) -> tuple[np.ndarray, dict[
         arr = np.asarray(None)
     if arr.dtype.kind not in "iufc":
         raise InputError(f"`t` must be an array of times (real or complex numbers), got {type(t).__name__}")
-    return arr, {k: values[k] for k in keys}
+    out = {k: values[k] for k in keys}
+    if "vf" in values:
+        out["vf"] = values["vf"]
+    return arr, out
 
 
-def jellyfish() -> Problem:
-    """The jellyfish OCP with the paper's parameters (m, b, a, v_o, v_t, T) = (1, 1, 1, 0, 20, 10)."""
+def jellyfish(final: str = "free") -> Problem:
+    """The jellyfish OCP with the paper's parameters (m, b, a, v_o, v_t, T) = (1, 1, 1, 0, 20, 10).
+
+    Parameters
+    ----------
+    final : {"free", "fixed"}
+        ``free`` (the paper): v(T) free, λ(T) = 0.  ``fixed``: the final velocity is held,
+        v(T) = v_f (a parameter, default 15), a terminal constraint; the closed form has the same
+        modes e^{±γt} with other constants (`jellyfish_exact`).
+    """
+    if final not in ("free", "fixed"):
+        raise InputError(f"option `final` of 'jellyfish' must be 'free' or 'fixed', got {final!r}")
     v, u = ca.SX.sym("v"), ca.SX.sym("u")
     m, b, a, vo, vt, alpha, T = (ca.SX.sym(n) for n in ("m", "b", "a", "vo", "vt", "alpha", "T"))
+    vf = ca.SX.sym("vf")
+    fixed = final == "fixed"
+    extra = [(vf, 15.0, "final velocity v(T), held fixed")] if fixed else []
     return Problem.define(
         name="jellyfish",
+        final_state={"v": vf} if fixed else None,
         states=v,
         controls=u,
         parameters=[
@@ -119,6 +143,7 @@ def jellyfish() -> Problem:
             (vt, 20.0, "target velocity"),
             (alpha, 1e-2, "control weight", True),
             (T, 10.0, "final time", True),
+            *extra,
         ],
         dynamics=-b / m * v + u / m - a,
         running_cost=0.5 * (v - vt) ** 2 + 0.5 * alpha * u**2,
