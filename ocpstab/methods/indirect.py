@@ -226,7 +226,8 @@ def _endpoint_values(tr: IndirectTranscription, w: np.ndarray, P: np.ndarray, la
             lo, hi = (np.asarray(v, dtype=float).ravel() for v in problem.functions["final_bounds"](p))
             mult = lam[-1] - dPhi
             # exact zeros inside the bounds, where the transversality row is λ_N − ∇ₓΦ = 0 itself
-            inside = (x[-1] > lo + 1e-9 * np.maximum(1, np.abs(lo))) & (x[-1] < hi - 1e-9 * np.maximum(1, np.abs(hi)))
+            margin = 1e-9 * np.maximum(1.0, np.abs(x[-1]))
+            inside = (~np.isfinite(lo) | (x[-1] > lo + margin)) & (~np.isfinite(hi) | (x[-1] < hi - margin))
             out["final_bound_multipliers"] = np.where(inside, 0.0, mult)
         else:
             out["final_bound_multipliers"] = np.full(problem.nx, np.nan)
