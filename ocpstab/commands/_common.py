@@ -134,8 +134,24 @@ def add_point_arguments(parser: argparse.ArgumentParser, *, alpha: bool = True) 
         "method pairs the costates at 1 - tau and accepts only that value (default: tau, the scheme of Eq. 6)",
     )
     if alpha:
-        parser.add_argument("--alpha", type=finite_float, required=True, help="control weight alpha > 0")
-    parser.add_argument("--dt", type=finite_float, required=True, help="time step dt > 0 dividing T")
+        parser.add_argument(
+            "--alpha",
+            type=finite_float,
+            default=None,
+            help="the model's control weight (its parameter alpha, or the one the model names, see `ocpstab models "
+            "MODEL`) (default: the model's default)",
+        )
+    parser.add_argument(
+        "--dt", type=finite_float, default=None, help="time step dt > 0 dividing T (required unless --steps is given)"
+    )
+    parser.add_argument(
+        "--steps",
+        type=int,
+        default=None,
+        metavar="N",
+        help="the number of steps N instead of --dt (dt = T/N); required for a model with a free final time, whose "
+        "step is an unknown (default: none, --dt)",
+    )
 
 
 def add_method_argument(parser: argparse.ArgumentParser) -> None:
@@ -283,23 +299,46 @@ class Point:
     values: dict[str, float]
     scheme: Scheme | None
     dt: float | None
+    steps: int | None = None
 
 
-def resolve_point(args: argparse.Namespace, *, swept: Mapping[str, str] | None = None) -> Point:
-    """Load the model and validate --set, --alpha, --tau or --scheme and --dt together."""
+def resolve_point(
+    args: argparse.Namespace, *, swept: Mapping[str, str] | None = None, free_time: bool = False
+) -> Point:
+    """Load the model and validate --set, --alpha, --tau or --scheme and --dt or --steps together.
+
+    A model with a free final time is refused unless `free_time` (the commands that solve it: ``solve``).
+    """
     overrides = parse_sets(args.sets, swept=swept)
     problem = load_quietly(args.model)
+    if problem.free_time and not free_time:
+        raise InputError(
+            f"model '{problem.name}' has a free final time; `ocpstab {args.command}` takes a fixed horizon: solve it "
+            f"with `ocpstab solve {args.model} --steps N` (each method), which reports T and its multiplier"
+        )
     _check_names(problem, overrides)
     if getattr(args, "alpha", None) is not None:
-        if "alpha" in overrides:
-            raise InputError("give alpha once: either --alpha or --set alpha=...")
-        overrides["alpha"] = args.alpha
+        weight = problem.control_weight
+        if weight is None:
+            raise InputError(
+                f"model '{problem.name}' has no control weight, so --alpha does not apply; set its parameters with "
+                f"--set NAME=VALUE ({', '.join(problem.parameter_names)})"
+            )
+        if weight in overrides:
+            raise InputError(f"give {weight} once: either --alpha or --set {weight}=...")
+        overrides[weight] = args.alpha
     values = problem.values(overrides)
     scheme = _scheme(args)
-    dt = getattr(args, "dt", None)
-    if dt is not None:
+    dt, steps = getattr(args, "dt", None), getattr(args, "steps", None)
+    if hasattr(args, "steps"):
+        from ..pipeline import grid
+
+        _, snapped = grid(problem, values, dt, steps)  # one of --dt and --steps, and --steps for a free final time
+        if dt is None and not problem.free_time:
+            dt = snapped
+    elif dt is not None:
         problem.steps(values, dt)
-    return Point(problem, values, scheme, dt)
+    return Point(problem, values, scheme, dt, steps)
 
 
 def _scheme(args: argparse.Namespace) -> Scheme | RKScheme | None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import re
 
 from .._format import fmt_value
@@ -22,6 +23,35 @@ def control_bounds_text(problem) -> str:
 
 #: Consecutive names from which `name_list` writes a run as its first and last name.
 RUN = 4
+
+
+def endpoint_lines(problem) -> list[str]:
+    """The endpoint conditions and the control weight, one line each (none for a model with only x(0) fixed)."""
+    lines = []
+    weight = problem.control_weight
+    lines.append(
+        f"  control weight: {weight}" if weight is not None else "  control weight: none (--alpha does not apply)"
+    )
+    ends = problem.ends
+    if problem.free_initial:
+        free = name_list([problem.state_names[i] for i in problem.free_initial])
+        lines.append(f"  free initial state: {free} (lambda(0) = -d phi0/dx there)")
+    if problem.n_terminal:
+        lines.append(f"  terminal constraints: {'; '.join(ends.psi_labels)}")
+    if problem.final_bounded:
+        lo, hi = problem.final_state_bounds(problem.defaults)
+        parts = [
+            f"{fmt_value(lo[i])} <= {n}(T) <= {fmt_value(hi[i])}"
+            for i, n in enumerate(problem.state_names)
+            if math.isfinite(lo[i]) or math.isfinite(hi[i])
+        ]
+        lines.append(f"  final state bounds: {'; '.join(parts)}")
+    if problem.free_time:
+        lo, hi = problem.final_time
+        lines.append(
+            f"  final time: free in [{fmt_value(lo)}, {fmt_value(hi)}] (give --steps N; T is the initial guess)"
+        )
+    return lines
 
 
 def name_list(names: list[str]) -> str:
@@ -76,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
         ]
         if problem.has_bounds:
             lines.append(f"  control bounds: {control_bounds_text(problem)}")
+        lines.extend(endpoint_lines(problem))
         width = max(len(q.name) for q in problem.parameters)
         for q in problem.parameters:
             must = " (must be > 0)" if q.positive else ""

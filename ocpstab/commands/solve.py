@@ -54,7 +54,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def solve_point(
-    method: str, problem: Problem, dt: float, scheme: Scheme, values, solver: str | None = None, args=None
+    method: str,
+    problem: Problem,
+    dt: float | None,
+    scheme: Scheme,
+    values,
+    solver: str | None = None,
+    args=None,
+    steps: int | None = None,
 ) -> Result:
     """Solve with the named method (shared by solve and compare).
 
@@ -69,13 +76,13 @@ def solve_point(
 
     if method == "indirect":
         with quiet_stdout():
-            return solve(problem, dt, scheme, values, method=Indirect(solver=solver or "newton"))
+            return solve(problem, dt, scheme, values, method=Indirect(solver=solver or "newton"), steps=steps)
     if solver is not None:
         raise InputError(f"`--solver` applies to --method indirect only (direct always uses Ipopt), got {solver!r}")
     if args is not None:
         scheme = direct_scheme(args, scheme)
     with quiet_stdout():
-        return solve(problem, dt, scheme, values, method=method_for(method))
+        return solve(problem, dt, scheme, values, method=method_for(method), steps=steps)
 
 
 def result_payload(result: Result, problem: Problem | None = None) -> dict[str, Any]:
@@ -94,8 +101,11 @@ def warn_exact(args: argparse.Namespace, *payloads: Mapping[str, Any]) -> None:
 
 def result_line(result: Result) -> str:
     """The human line of a result: the point, the status, cost, residual, iterations, time; a failure's message."""
+    weight = "" if result.control_weight is None else f"{result.control_weight}={fmt_value(result.alpha)} "
+    free_T = (result.endpoint or {}).get("final_time_bounds") is not None
+    horizon = f"T={fmt_value(result.t[-1])} (free) N={result.N} " if free_T else ""
     line = (
-        f"{result.model} {result.method} {result.scheme.name} alpha={fmt_value(result.alpha)} "
+        f"{result.model} {result.method} {result.scheme.name} {weight}{horizon}"
         f"dt={fmt_value(result.dt)}: {result.status.value}, cost {fmt_value(result.cost)}, "
         f"residual {fmt_error(result.residual)}, {fmt_value(result.iterations)} iterations, "
         f"{fmt_seconds(result.solve_s)}"
@@ -104,9 +114,11 @@ def result_line(result: Result) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    point = resolve_point(args)
+    point = resolve_point(args, free_time=True)
     check_outputs(args)
-    result = solve_point(args.method, point.problem, point.dt, point.scheme, point.values, args.solver, args)
+    result = solve_point(
+        args.method, point.problem, point.dt, point.scheme, point.values, args.solver, args, steps=point.steps
+    )
     payload = result.to_dict()
     write_outputs(args, payload, lambda: result.plot(point.problem))
     warn_exact(args, payload)
