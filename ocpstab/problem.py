@@ -323,9 +323,10 @@ class Problem:
             weight = symbols[names.index(control_weight)]
             if not any(ca.depends_on(e, weight) for e in (f, L, phi)):
                 raise ModelError(
-                    f"`control_weight`: '{control_weight}' (the control weight the α analyses of ocpstab vary) "
-                    "enters neither `dynamics`, `running_cost` nor `terminal_cost`; use it as the weight of the "
-                    f"control, e.g. running_cost = ... + {control_weight}/2 * u**2, or declare control_weight=None"
+                    f"`parameters`: '{control_weight}' (the control weight, `control_weight`, that the α analyses "
+                    "of ocpstab vary) enters neither `dynamics`, `running_cost` nor `terminal_cost`; use it as the "
+                    f"weight of the control, e.g. running_cost = ... + {control_weight}/2 * u**2, or declare "
+                    "control_weight=None"
                 )
         p_default = [q.default for q in params]
         ends = endpoints(

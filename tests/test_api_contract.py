@@ -431,7 +431,6 @@ _DEFINE = {
         {"running_cost": lambda s: 0.5 * (s["x"] - 1) ** 2 + 0.5 * s["u"] ** 2, "initial_state": lambda s: s["alpha"]},
         "`parameters`: 'alpha'",
     ),
-    "no alpha": ({"parameters": lambda s: [(s["k"], 1.0)]}, "parameter named 'alpha'"),
     "states a list": ({"states": [_x]}, "`states` must be a casadi.SX"),
     "states MX": ({"states": ca.MX.sym("x")}, "`states` must be a casadi.SX"),
     "controls empty": ({"controls": ca.SX(0, 1)}, "`controls` must have at least one element"),

@@ -75,7 +75,6 @@ DEFINITION_CASES = {
     "x0 depends on x": ({"initial_state": lambda s: s["x"]}, "`initial_state` depends on undeclared symbols"),
     "x0 wrong shape": ({"initial_state": [1.0, 0.0, 0.0]}, "`initial_state` must have shape (2, 1)"),
     "x0 NaN": ({"initial_state": [math.nan, 0.0]}, "`initial_state` must be finite"),
-    "no alpha parameter": ({"parameters": lambda s: [(s["k"], 1.0)]}, "parameter named 'alpha'"),
     "duplicate names": (
         {"parameters": lambda s: [(s["alpha"], 0.1), (s["k"], 1.0), (ca.SX.sym("k"), 2.0)]},
         "`parameters`: duplicate names ['k']",

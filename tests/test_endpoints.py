@@ -330,3 +330,22 @@ def test_endpoint_keys_round_trip_through_json():
         and back.endpoint["terminal_constraints"] == r.endpoint["terminal_constraints"]
     )
     assert back.control_weight is None and r.to_dict()["alpha"] is None
+
+
+def test_a_model_without_alpha_has_no_control_weight_and_solves():
+    """`alpha` is not required: a model declares its control weight (or none); --alpha then does not apply."""
+    x, u, k = ca.SX.sym("x"), ca.SX.sym("u"), ca.SX.sym("k")
+    p = Problem.define(
+        name="no-alpha", states=x, controls=u, parameters=[(k, 2.0)], dynamics=-x + u,
+        running_cost=0.5 * (x - 1) ** 2 + k / 2 * u**2, initial_state=0.0, horizon=1.0,
+    )  # fmt: skip
+    assert p.control_weight is None
+    r = ocpstab.solve(p, 0.1, "MP", method="indirect")
+    d = ocpstab.solve(p, 0.1, "MP", method="direct")
+    assert r.success and d.success and np.max(np.abs(r.x - d.x)) < 1e-10
+    assert math.isnan(r.alpha) and r.to_dict()["alpha"] is None
+    w = Problem.define(
+        name="weighted-by-k", states=x, controls=u, parameters=[(k, 2.0)], dynamics=-x + u,
+        running_cost=0.5 * (x - 1) ** 2 + k / 2 * u**2, initial_state=0.0, horizon=1.0, control_weight="k",
+    )  # fmt: skip
+    assert ocpstab.solve(w, 0.1, "MP", {"k": 0.5}).alpha == 0.5

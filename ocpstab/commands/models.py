@@ -49,7 +49,7 @@ def endpoint_lines(problem) -> list[str]:
     if problem.free_time:
         lo, hi = problem.final_time
         lines.append(
-            f"  final time: free in [{fmt_value(lo)}, {fmt_value(hi)}] (give --steps N; T is the initial guess)"
+            f"  final time: free in [{fmt_value(lo)}, {fmt_value(hi)}] (give --steps N; the parameter T is its guess)"
         )
     return lines
 

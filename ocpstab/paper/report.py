@@ -65,6 +65,7 @@ def report(
     bounds: dict[str, Any] | None = None,
     runge_kutta: dict[str, Any] | None = None,
     heat: dict[str, Any] | None = None,
+    endpoints: dict[str, Any] | None = None,
 ) -> str:
     """The text of REPORT.md from the results of each stage.
 
@@ -237,6 +238,11 @@ def report(
         *(["### 6. Control bounds", "", *bounds["report"], ""] if bounds else []),
         *(["### 7. Runge–Kutta and collocation schemes", "", *runge_kutta["report"], ""] if runge_kutta else []),
         *(["### 8. The heat equation: a stiff problem mode by mode", "", *heat["report"], ""] if heat else []),
+        *(
+            ["### 9. Endpoint conditions: a fixed final velocity, a free final time", "", *endpoints["report"], ""]
+            if endpoints
+            else []
+        ),
         "## Run",
         "",
         "| stage | seconds |",

@@ -11,7 +11,7 @@ from typing import Any
 from ocpstab import InputError
 from ocpstab._io import write_text
 
-from . import bounds, figures, findings, heat, pendulum_report, rk
+from . import bounds, endpoints, figures, findings, heat, pendulum_report, rk
 from .output import Staging
 from .plan import FULL, QUICK
 from .report import report
@@ -105,6 +105,7 @@ def reproduce(
         fb = stage("Fig. 5: control bounds", bounds.bounds_study, folder, plan, jobs, meta)
         fr = stage("Runge-Kutta schemes: orders, onsets, phase panels", rk.rk_study, folder, plan, jobs, meta)
         fh = stage("heat equation", heat.heat_study, folder, plan, jobs, meta)
+        fe = stage("endpoint conditions: fixed final state, free final time", endpoints.endpoint_study, plan)
         total = time.perf_counter() - start
         text = report(
             f1,
@@ -121,6 +122,7 @@ def reproduce(
             bounds=fb,
             runge_kutta=fr,
             heat=fh,
+            endpoints=fe,
         )
         write_text(folder / "REPORT.md", text)
         staging.write_manifest(plan=plan.name)
