@@ -67,6 +67,7 @@ nav:
       - Your own model: guide/own-models.md
       - Indirect versus direct: guide/comparison.md
       - Control bounds: guide/bounds.md
+      - Endpoint conditions and a free final time: guide/endpoints.md
       - Sweeps and Dask: guide/sweeps.md
       - Large models and the size cap: guide/scale.md
       - Examples: guide/examples.md

@@ -33,6 +33,14 @@ def _line(N: int, rows: int) -> dict[str, np.ndarray]:
     return {"x": np.column_stack([10 * s, 10 - 5 * s, 10 * s]), "u": np.full((rows, 1), 1.57)}
 
 
+def _shift(row: dict[str, Any]) -> str:
+    """The relative shift of the observed onset from v(T) free to v(T) fixed, as text."""
+    a, b = row["free"], row["fixed"]
+    if a is None or b is None:
+        return "nothing (no onset found either way)" if a is None and b is None else "from none to an onset"
+    return f"{100 * (b - a) / a:+.3f} %"
+
+
 def endpoint_study(plan: Plan = FULL) -> dict[str, Any]:
     """Run the three studies; return their numbers and the report's lines (``report``)."""
     dt = 0.1
@@ -85,8 +93,11 @@ def endpoint_study(plan: Plan = FULL) -> dict[str, Any]:
             for o in onsets
         ],
         "",
-        "The onset is the transfer matrix's: fixing v(T) does not move it beyond the bisection's width. The error of",
-        f"the fixed-end jellyfish against its closed form (MP, α = 0.1, Δt = 0.1): indirect {errors['indirect']:.3e},",
+        *[f"- {o['method']} {o['scheme']}: fixing v(T) moves the observed onset by {_shift(o)}." for o in onsets],
+        "",
+        "The threshold is the transfer matrix's; the far-end condition only changes how strongly the zig-zag mode",
+        "is excited, hence the small shift of the observed onset. The error of the fixed-end jellyfish against",
+        f"its closed form (MP, α = 0.1, Δt = 0.1): indirect {errors['indirect']:.3e},",
         f"direct {errors['direct']:.3e} (tests/test_endpoints.py measures the orders 2 and 1 of MP and iE).",
         "",
         f"The brachistochrone (free final time; continuous optimum, the cycloid: T* = {T_star:.12f}):",
