@@ -434,6 +434,15 @@ class Problem:
                 "strictly convex in u to `running_cost`, e.g. alpha/2 * u**2"
             )
 
+    def require_control_weight(self, what: str) -> str:
+        """The name of the control-weight parameter, or an InputError saying that `what` varies one."""
+        if self.control_weight is None:
+            raise InputError(
+                f"{what} varies the control weight α, but model '{self.name}' has none; declare the parameter that "
+                "weighs the control with Problem.define(control_weight=NAME)"
+            )
+        return self.control_weight
+
     @property
     def parameter_names(self) -> tuple[str, ...]:
         """Names of the parameters, in the order of `p`."""

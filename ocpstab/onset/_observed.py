@@ -108,8 +108,10 @@ def resolve_solve(
         r = last.get(dt)
         return r if (r is not None and r.success and not problem.is_linear_quadratic) else None
 
+    weight = problem.require_control_weight("the observed onset")
+
     def solve(dt: float, alpha: float) -> Result:
-        r = run_solve(problem, dt, scheme, {**values, "alpha": alpha}, method=m, guess=warm(dt))
+        r = run_solve(problem, dt, scheme, {**values, weight: alpha}, method=m, guess=warm(dt))
         last[dt] = r
         return r
 

@@ -114,10 +114,12 @@ def theoretical_onset(
     lo, hi = check_alpha_range(alpha_range)
     scan_factor, rtol = check_scan_factor(scan_factor), check_rtol(rtol)
 
+    weight = problem.require_control_weight("the theoretical onset")
+
     def oscillatory(alpha: float) -> bool:
         if scheme.node_controls:  # no one-step map: the growing modes of the direct KKT recurrence
-            return direct_kkt_oscillates(problem, dt, scheme, problem.values({**base, "alpha": alpha}))
-        lin = linearise_point(problem, dt, scheme, problem.values({**base, "alpha": alpha}))
+            return direct_kkt_oscillates(problem, dt, scheme, problem.values({**base, weight: alpha}))
+        lin = linearise_point(problem, dt, scheme, problem.values({**base, weight: alpha}))
         d, c = lin.eigenvalues[0], lin.continuous_eigenvalues[0]
         if lin.nonfinite[0] or np.any(np.isnan(c)):
             raise nonfinite_error(problem, f"(or a singular ∂²H/∂u²) at alpha = {alpha:g}, dt = {dt:g}")

@@ -131,8 +131,9 @@ def run_column(problem: Problem, col: Column) -> list[dict[str, Any]]:
     scheme = scheme_of(col.tau)
     out = []
     guess = None
+    weight = problem.require_control_weight("a phase sweep")
     for alpha in sorted(col.alphas, reverse=True):
-        values = {**base, "alpha": alpha}
+        values = {**base, weight: alpha}
         start = time.perf_counter()
         try:
             result = _solve(col.method, problem, dt, scheme, values, guess)

@@ -56,8 +56,9 @@ def _check_overrides(problem: Problem, overrides: object) -> dict[str, float]:
         return {}
     if not isinstance(overrides, Mapping):
         raise InputError(f"`overrides` must be a mapping of parameter names to numbers, got {type(overrides).__name__}")
-    if "alpha" in overrides:
-        raise InputError("`overrides` must not set alpha: it is swept (give its range as `alpha`)")
+    weight = problem.require_control_weight("a phase sweep")
+    if weight in overrides:
+        raise InputError(f"`overrides` must not set {weight}: it is swept (give its range as `alpha`)")
     values = problem.values(dict(overrides))  # refuses unknown names and invalid values
     return {k: values[k] for k in sorted(overrides)}
 
