@@ -6,8 +6,10 @@ and exit status 2, never a traceback, and writes nothing; a usage error reads
 ``ocpstab COMMAND: error: ...`` with a pointer to ``--help``.  A solve that does not
 succeed still writes its output and ends with status 1.  Output that cannot be
 completed (standard output closed by its reader: a broken pipe) is one line and
-status 1.  An unexpected exception (a bug) is also one line and status 1, unless
-``OCPSTAB_TRACEBACK=1`` is set.
+status 1.  A Ctrl-C (SIGINT), also one that arrives while a solver iterates, is one line
+``ocpstab: interrupted`` and status 130, and nothing is written for the work it cut short.
+An unexpected exception (a bug) is also one line and status 1, unless ``OCPSTAB_TRACEBACK=1``
+is set.
 
 Every command has ``-q``/``--quiet`` (added here to each command's parser): nothing but errors
 is printed (what the command writes to standard output and standard error is discarded, and
@@ -180,6 +182,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 )
             return _internal(exc)
         except Exception as exc:  # a bug, here or in a user's model: one line, the traceback on request
+            if _interrupted(exc):  # a Ctrl-C that CasADi turned into an error of its own
+                return _error("ocpstab: interrupted", 130)
             return _internal(exc)
     seen = set()
     if getattr(args, "quiet", False):
@@ -190,6 +194,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             seen.add(line)
             _error(line, 0)
     return status
+
+
+def _interrupted(exc: BaseException) -> bool:
+    from .methods._interrupt import is_interrupt
+
+    return is_interrupt(exc)
 
 
 def _internal(exc: Exception) -> int:

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .methods._interrupt import is_interrupt
 from .problem import Problem
 from .result import Result
 
@@ -57,6 +58,8 @@ def evaluate_closed_form(problem: Problem, result: Result) -> tuple[dict[str, np
             with np.errstate(all="ignore"):  # a non-finite value is reported below, once
                 got = problem.exact(t, dict(result.params))
         except (Exception, SystemExit) as exc:
+            if is_interrupt(exc):
+                raise KeyboardInterrupt from None
             return None, f"the model's closed form `exact` raised {type(exc).__name__}: {exc}"
         if not isinstance(got, Mapping) or key not in got:
             kind = f"a mapping with keys {sorted(map(str, got))}" if isinstance(got, Mapping) else type(got).__name__

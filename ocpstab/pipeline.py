@@ -41,6 +41,7 @@ from .errors import InputError
 from .linear.dichotomy import dichotomy_verdict
 from .methods import Direct, Indirect, Method, Outcome, Start, method_for
 from .methods._cache import cached_transcription
+from .methods._interrupt import watch_interrupts
 from .problem import MAX_STEPS, Problem, check_problem
 from .result import Result, Status
 from .scheme import MP, RKScheme, Scheme, as_scheme
@@ -48,6 +49,7 @@ from .scheme import MP, RKScheme, Scheme, as_scheme
 __all__ = [
     "MEMORY_CAP",
     "active_set",
+    "check_point",
     "memory_cap",
     "memory_estimate",
     "solve",
@@ -105,23 +107,52 @@ def solve(
     InputError
         For any invalid argument, naming it.
     """
+    problem, m, scheme, values, bounds, N = _checked(problem, dt, scheme, params, method)
+    dt = values["T"] / N  # accepted to 1e-9 relative; snapped so that t_N = T exactly
+    P = parameter_vector(problem, dt, scheme, values)
+    t_u = scheme.control_times(np.linspace(0.0, N * dt, N + 1), dt)
+    start = _start(problem, N, P, guess, bounds, t_u)
+    with watch_interrupts():  # a Ctrl-C inside a solver ends the solve, whatever the method made of it
+        tr, build_s = cached_transcription(m, problem, N, step_for(scheme))
+        outcome = m.run(tr, P, start, scheme)
+    result = _result(problem, m, scheme, values, dt, N, build_s, outcome, bounds)
+    if problem.exact is None:
+        return result
+    return replace(result, closed_form=closed_form_comparison(problem, result))
+
+
+def _checked(problem: Problem, dt: float, scheme: Any, params: Mapping[str, object] | None, method: Any) -> tuple:
+    """The checks of a solve before anything is built: (problem, method, scheme, values, bounds, N)."""
     problem = check_problem(problem)
     m = method_for(method)
     scheme = m.check_scheme(as_scheme(scheme))
     values = problem.values(params)
     bounds = problem.control_bounds(values) if problem.has_bounds else None
     N = problem.steps(values, dt)
-    dt = values["T"] / N  # accepted to 1e-9 relative; snapped so that t_N = T exactly
-    P = parameter_vector(problem, dt, scheme, values)
-    t_u = scheme.control_times(np.linspace(0.0, N * dt, N + 1), dt)
-    start = _start(problem, N, P, guess, bounds, t_u)
     check_memory(problem, m, N, scheme)
-    tr, build_s = cached_transcription(m, problem, N, step_for(scheme))
-    outcome = m.run(tr, P, start, scheme)
-    result = _result(problem, m, scheme, values, dt, N, build_s, outcome, bounds)
-    if problem.exact is None:
-        return result
-    return replace(result, closed_form=closed_form_comparison(problem, result))
+    return problem, m, scheme, values, bounds, N
+
+
+def check_point(
+    problem: Problem,
+    dt: float,
+    scheme: Scheme | RKScheme | float | str = MP,
+    params: Mapping[str, object] | None = None,
+    *,
+    method: str | Method = "indirect",
+) -> int:
+    """Check the inputs of one solve as `solve` does, building and solving nothing; returns N.
+
+    The checks every command and sweep makes of each point before its first solve: the problem, the
+    method and the scheme it accepts, the parameter values and the control bounds they give, Δt
+    dividing T, and the memory cap (`check_memory`, with ``OCPSTAB_MEMORY_CAP`` parsed).
+
+    Raises
+    ------
+    InputError
+        As `solve` would, naming the argument.
+    """
+    return _checked(problem, dt, scheme, params, method)[-1]
 
 
 def transcribe(

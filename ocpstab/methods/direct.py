@@ -92,6 +92,7 @@ from ..errors import InputError
 from ..problem import Problem
 from ..scheme import RKScheme, Scheme, as_scheme
 from ._derivatives import derivative_functions
+from ._interrupt import solver_call
 from ._ipopt import DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, validate_ipopt_options
 from .base import Method, Outcome, Start, check_tol
 
@@ -348,7 +349,7 @@ class Direct(Method):
         if use_warm:
             args["lam_g0"] = lam_g0
         begin = time.perf_counter()
-        out = solver(**args)
+        out = solver_call(solver, **args)  # a Ctrl-C while Ipopt iterates is raised, not read as its status
         seconds = time.perf_counter() - begin
         st = solver.stats()
         return_status = str(st.get("return_status", "unknown"))
@@ -475,7 +476,7 @@ def _polish(tr: DirectTranscription, P, w, lam_g, lam_x, lbx, ubx, rounds: int =
         lbx2, ubx2 = np.full(tr.size, -np.inf), np.full(tr.size, np.inf)
         lbx2[idx[held]] = ubx2[idx[held]] = fixed[held]
         x0[idx[held]] = fixed[held]
-        out = solver(x0=x0, p=P, lbg=0.0, ubg=0.0, lbx=lbx2, ubx=ubx2, lam_g0=g0, lam_x0=m0)
+        out = solver_call(solver, x0=x0, p=P, lbg=0.0, ubg=0.0, lbx=lbx2, ubx=ubx2, lam_g0=g0, lam_x0=m0)
         if not solver.stats().get("success", False):
             return None
         w2, lam_g2, lam_x2 = (np.asarray(out[k]).ravel() for k in ("x", "lam_g", "lam_x"))

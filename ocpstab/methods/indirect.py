@@ -36,6 +36,7 @@ from ..scheme import RKScheme, Scheme, as_scheme
 from ._cache import cached_transcription
 from ._indirect_system import residual_and_jacobian as _residual_and_jacobian  # noqa: F401 (tests, benchmarks)
 from ._indirect_system import system as _system
+from ._interrupt import is_interrupt, watch_interrupts
 from ._rootfinders import ABSTOL_SOLVERS, ORDERINGS, ROOT_ABSTOL, ROOTFINDERS, make_rootfinder, uses_amd
 from .base import Method, Outcome, Start, check_options, check_tol
 
@@ -136,17 +137,20 @@ def continuation_path(alpha: float, path: Sequence[float] | str | None) -> list[
 
 def _root_call(tr: IndirectTranscription, w0: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, bool, str, int | None]:
     """One call of the rootfinder from w0: (w, its success, its status, its iteration count), w in the natural order."""
-    try:
-        out = np.asarray(tr.rootfinder(w0 if tr.order is None else w0[tr.order], P)).ravel()
-        stats = tr.rootfinder.stats()
-        ok = bool(stats.get("success", False))
-        inner = stats.get("nlpsol") if isinstance(stats.get("nlpsol"), dict) else {}
-        msg = str(stats.get("return_status", inner.get("return_status", "unknown")))
-        count = stats.get("iter_count", inner.get("iter_count"))
-        iters = int(count) if count is not None else None  # kinsol reports no count
-    except RuntimeError as exc:  # a plugin that raises despite error_on_fail=False
-        text = str(exc).strip()
-        return np.full(tr.size, np.nan), False, text.splitlines()[-1] if text else "error", 0
+    with watch_interrupts():  # a Ctrl-C while it iterates is raised, never read as the solver's failure
+        try:
+            out = np.asarray(tr.rootfinder(w0 if tr.order is None else w0[tr.order], P)).ravel()
+            stats = tr.rootfinder.stats()
+            ok = bool(stats.get("success", False))
+            inner = stats.get("nlpsol") if isinstance(stats.get("nlpsol"), dict) else {}
+            msg = str(stats.get("return_status", inner.get("return_status", "unknown")))
+            count = stats.get("iter_count", inner.get("iter_count"))
+            iters = int(count) if count is not None else None  # kinsol reports no count
+        except RuntimeError as exc:  # a plugin that raises despite error_on_fail=False
+            if is_interrupt(exc):
+                raise KeyboardInterrupt from None
+            text = str(exc).strip()
+            return np.full(tr.size, np.nan), False, text.splitlines()[-1] if text else "error", 0
     if tr.order is None:
         return out, ok, msg, iters
     w = np.empty_like(out)

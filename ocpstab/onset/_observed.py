@@ -10,6 +10,7 @@ from typing import Any
 from .._zigzag import NOISE_RTOL, THRESHOLD, check_noise_rtol, check_threshold, oscillation_index
 from ..errors import InputError
 from ..methods import Method, method_for
+from ..methods._interrupt import is_interrupt
 from ..pipeline import solve as run_solve
 from ..problem import Problem, check_problem
 from ..result import Result
@@ -218,6 +219,8 @@ def observed_onset(
         except InputError:
             raise
         except Exception as exc:  # a solve that raises is a failed probe, never a conclusion
+            if is_interrupt(exc):  # but a Ctrl-C inside a solver ends the search
+                raise KeyboardInterrupt from None
             errors.append(f"{type(exc).__name__}: {exc}")
             return None
         if not isinstance(r, Result):

@@ -13,6 +13,7 @@ from ..kkt import kkt_modes
 from ..linear.linearise import point_spectra
 from ..linear.spectra import classifiable
 from ..linear.spectra import classify as classify_spectra
+from ..methods._interrupt import is_interrupt
 from ..oscillation import oscillation_index
 from ..pipeline import solve
 from ..problem import Problem
@@ -143,6 +144,8 @@ def run_column(problem: Problem, col: Column) -> list[dict[str, Any]]:
             if result.success and not problem.is_linear_quadratic:
                 guess = result
         except Exception as exc:
+            if is_interrupt(exc):  # a Ctrl-C inside a solver: the point is not computed, not failed
+                raise KeyboardInterrupt from None
             record = error_record(exc)
         record.update(
             method=col.method,
