@@ -27,7 +27,7 @@ from typing import Any
 
 from ..errors import InputError
 from ..problem import Problem
-from ._point import run_column
+from ._point import iter_column, run_column
 from ._spec import Column
 
 __all__ = ["check_jobs", "check_scheduler", "effective_jobs", "open_executor"]
@@ -221,8 +221,9 @@ class _Serial:
         self.problem = problem
 
     def run(self, columns: Sequence[Column]) -> Iterator[list[dict[str, Any]]]:
-        for col in columns:
-            yield run_column(self.problem, col)
+        for col in columns:  # point by point: an interrupt loses only the point it cut short
+            for record in iter_column(self.problem, col):
+                yield [record]
 
     def close(self, ok: bool) -> None:
         pass

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -22,7 +22,7 @@ from ..scheme import RKScheme, Scheme
 from ..stability import analyse, analyse_result
 from ._spec import FIELDS, Column, scheme_of
 
-__all__ = ["classify", "error_record", "observed_class_of", "run_column", "theory_class_of"]
+__all__ = ["classify", "error_record", "iter_column", "observed_class_of", "run_column", "theory_class_of"]
 
 
 def _solve(method: str, problem: Problem, dt: float, scheme: Scheme | RKScheme, values: Mapping[str, float], guess):
@@ -127,10 +127,17 @@ def error_record(exc: BaseException) -> dict[str, Any]:
 
 def run_column(problem: Problem, col: Column) -> list[dict[str, Any]]:
     """Solve one column, α downwards; a point that raises is recorded as failed and the column goes on."""
+    return list(iter_column(problem, col))
+
+
+def iter_column(problem: Problem, col: Column) -> Iterator[dict[str, Any]]:
+    """`run_column` one point at a time: each record as soon as its point is done (a serial sweep writes it then).
+
+    A Ctrl-C (also inside a solver) raises `KeyboardInterrupt`: the interrupted point yields no record.
+    """
     base = problem.values(dict(col.overrides))
     dt = base["T"] / col.N
     scheme = scheme_of(col.tau)
-    out = []
     guess = None
     for alpha in sorted(col.alphas, reverse=True):
         values = {**base, "alpha": alpha}
@@ -156,5 +163,4 @@ def run_column(problem: Problem, col: Column) -> list[dict[str, Any]]:
             N=col.N,
             seconds=time.perf_counter() - start,
         )
-        out.append({k: record[k] for k in FIELDS})
-    return out
+        yield {k: record[k] for k in FIELDS}

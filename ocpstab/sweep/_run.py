@@ -37,6 +37,9 @@ from ._store import Appender, ResumeState, check_resume_path, read_resume
 __all__ = ["run_sweep"]
 
 RESUME_FILE = "phase.jsonl"
+#: Seconds between flushes of the resume file to the disk (a serial sweep writes every point as it is done;
+#: the records reach the file at once, the disk at most this late, and at the end).
+SYNC_PERIOD = 1.0
 
 
 def _check_problem(problem: object) -> Problem:
@@ -332,7 +335,7 @@ def _run(
                     if hooks.on_record is not None:
                         hooks.on_record(rec)
                 if appender is not None:
-                    appender.sync()
+                    appender.sync_every(SYNC_PERIOD)
                 if bar is not None:
                     bar.update(len(batch))
     finally:

@@ -30,6 +30,7 @@ import json
 import math
 import os
 import stat
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -181,10 +182,11 @@ def _validate(raw: bytes, spec: SweepSpec, problem: Problem, path: Path) -> Resu
 
 # ---------------------------------------------------------------------- writing
 class Appender:
-    """Appends records to a resume file: each line in one write, an fsync after each batch."""
+    """Appends records to a resume file: each line in one write, an fsync per `sync_every` period and at the end."""
 
     def __init__(self, fd: int) -> None:
         self.fd = fd
+        self.synced = -math.inf
 
     @classmethod
     def prepare(cls, path: Path, fd: int | None, state: ResumeState | None, spec: SweepSpec) -> Appender:
@@ -232,6 +234,12 @@ class Appender:
     def sync(self) -> None:
         """Flush to the disk."""
         os.fsync(self.fd)
+        self.synced = time.monotonic()
+
+    def sync_every(self, seconds: float) -> None:
+        """Flush to the disk if the last flush is more than `seconds` old."""
+        if time.monotonic() - self.synced >= seconds:
+            self.sync()
 
     def close(self) -> None:
         """Sync and close (idempotent)."""
