@@ -20,7 +20,7 @@ from ._format import Summarised, fmt_error, fmt_value, html_table
 from .errors import InputError
 from .methods import Direct, Indirect, Method, method_for
 from .oscillation import THRESHOLD, oscillation_index
-from .pipeline import solve
+from .pipeline import check_point, solve
 from .problem import Problem, check_problem
 from .result import Result, closed_form_drawable, jsonable
 from .scheme import RKScheme, Scheme, as_scheme
@@ -209,6 +209,8 @@ def compare(
     except TypeError as exc:
         raise InputError(f"`indirect_options`: {exc}") from None
     dir_method = _side(direct, "direct", Indirect) or Direct(ipopt_options=ipopt_options)
+    check_point(problem, dt, scheme, params, method=ind_method)  # both sides' refusals before either solve
+    check_point(problem, dt, scheme.state_scheme(), params, method=dir_method)
     ind = solve(problem, dt, scheme, params, method=ind_method)
     dire = solve(problem, dt, scheme.state_scheme(), params, method=dir_method)
     finite = all(np.all(np.isfinite(a)) for a in (ind.x, ind.u, ind.lam, dire.x, dire.u, dire.lam))

@@ -11,6 +11,7 @@ from .._zigzag import NOISE_RTOL, THRESHOLD, check_noise_rtol, check_threshold, 
 from ..errors import InputError
 from ..methods import Method, method_for
 from ..methods._interrupt import is_interrupt
+from ..pipeline import check_point
 from ..pipeline import solve as run_solve
 from ..problem import Problem, check_problem
 from ..result import Result
@@ -191,6 +192,8 @@ def observed_onset(
     problem.steps(values, dt)
     m = method_for(method)
     if solve is None:
+        for alpha in (hi, lo):  # what a solve of the search would refuse, before the theory and the first solve
+            check_point(problem, dt, scheme, {**values, "alpha": alpha}, method=m)
         solve, solver = resolve_solve(problem, m, scheme, values)
     elif not callable(solve):
         raise InputError(f"`solve` must be a callable (dt, alpha) -> Result, got {type(solve).__name__}")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import errno
 import os
+import stat
 from pathlib import Path
 
 from .._io import OUT
@@ -33,10 +34,7 @@ class FolderLock:
             self.note = "no file locks on this platform: runs on one folder are not serialised"
             return self
         for _ in range(20):
-            try:
-                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
-            except OSError as exc:
-                raise InputError(f"cannot create the lock file {str(self.path)!r}: {exc.strerror or exc}") from None
+            fd = self._open()
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError as exc:
@@ -65,6 +63,30 @@ class FolderLock:
                 return self
             os.close(fd)
         raise InputError(f"cannot lock {str(self.path)!r}: it keeps being replaced")
+
+    def _open(self) -> int:
+        """The lock file, created or opened without following a symbolic link; refused unless a plain file.
+
+        A link (symbolic or hard) there would make the lock's truncation and removal act on another file.
+        """
+        flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+        flags |= getattr(os, "O_NONBLOCK", 0)  # a FIFO there must not block the open
+        where = str(self.path)
+        try:
+            fd = os.open(self.path, flags, 0o666)
+        except OSError as exc:
+            if os.path.islink(self.path):
+                raise InputError(
+                    f"the lock file {where!r} is a symbolic link; it is never followed: remove it (a sweep makes "
+                    "its own lock file there)"
+                ) from None
+            raise InputError(f"cannot create the lock file {where!r}: {exc.strerror or exc}") from None
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_nlink != 1:
+            os.close(fd)
+            what = "not a regular file" if not stat.S_ISREG(st.st_mode) else "a hard link to another file"
+            raise InputError(f"the lock file {where!r} is {what}; remove it (a sweep makes its own lock file there)")
+        return fd
 
     def __exit__(self, *exc: object) -> None:
         if self.fd >= 0:

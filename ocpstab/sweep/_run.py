@@ -12,8 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from .._io import OUT, ensure_writable_dir
+from .._io import OUT, check_output, ensure_writable_dir
 from ..errors import InputError
+from ..pipeline import check_point
 from ..problem import Problem
 from ..scheme import NODES_SUFFIX
 from ._executors import ProblemFactory, check_jobs, check_scheduler, effective_jobs, open_executor
@@ -31,6 +32,7 @@ from ._spec import (
     point_key,
     point_order,
     scheme_entry,
+    scheme_of,
 )
 from ._store import Appender, ResumeState, check_resume_path, read_resume
 
@@ -180,7 +182,9 @@ def run_sweep(
         an unusable `out` (empty, unwritable, in use by another run, holding outputs of
         another run without `force`, holding a sweep without `resume`), a resume file that
         is corrupt, foreign, unreadable, read-only or a folder, a malformed or unreachable
-        scheduler.
+        scheduler; and, before the first point, whatever a solve of some point would refuse
+        (`ocpstab.pipeline.check_point`: a scheme the method does not take, control bounds with
+        lower > upper, a solve above the memory cap, an invalid ``OCPSTAB_MEMORY_CAP``).
     """
     problem = _check_problem(problem)
     if factory is not None and not callable(factory):
@@ -197,6 +201,7 @@ def run_sweep(
     parsed = check_scheduler(scheduler)
     columns, more = plan_columns(spec, problem)
     notes += more
+    _check_points(problem, spec, columns)
     where = _Where(jobs, scheduler, parsed, factory)
     hooks = _Hooks(progress, on_record, plot)
     if out is None:
@@ -209,7 +214,7 @@ def run_sweep(
     with FolderLock(folder) as lock:
         if lock.note:
             notes.append(lock.note)
-        state, fd = _prepare_folder(folder, spec, problem, resume, force)
+        state, fd = _prepare_folder(folder, spec, problem, resume, force, drawn=plot is not None)
         try:
             private = tuple(x for x in (fd, lock.fd) if x is not None and x >= 0)
             return _run(spec, problem, columns, notes, where, _Files(folder, state, fd, private), hooks)
@@ -217,6 +222,23 @@ def run_sweep(
             if fd is not None:
                 with contextlib.suppress(OSError):
                     os.close(fd)
+
+
+def _check_points(problem: Problem, spec: SweepSpec, columns: Sequence[Column]) -> None:
+    """Refuse, before the first point, what a solve of any point would refuse (`ocpstab.pipeline.check_point`).
+
+    Each column (method, scheme, N) is checked once, at its first α: the method and the scheme it
+    accepts, the memory cap at N (``OCPSTAB_MEMORY_CAP`` parsed); the control bounds at every α of the
+    grid (they may depend on α).  The checks build nothing, so a refused sweep costs no solve.
+    """
+    overrides = dict(spec.overrides)
+    if problem.has_bounds:
+        for alpha in spec.grid.alphas:
+            problem.control_bounds(problem.values({**overrides, "alpha": alpha}))
+    values = {**overrides, "alpha": spec.grid.alphas[0]}
+    T = problem.values(values)["T"]
+    for col in columns:
+        check_point(problem, T / col.N, scheme_of(col.tau), values, method=col.method)
 
 
 @dataclass(frozen=True)
@@ -247,16 +269,21 @@ class _Hooks:
 
 
 def _prepare_folder(
-    folder: Path, spec: SweepSpec, problem: Problem, resume: bool, force: bool
+    folder: Path, spec: SweepSpec, problem: Problem, resume: bool, force: bool, drawn: bool = True
 ) -> tuple[ResumeState | None, int | None]:
     """Check the folder's files before any work; returns the validated resume state and a write handle.
 
-    Nothing is changed here: a refused file stays as it is.
+    Every output the run will write (phase.csv, phase.json, and phase.png when `drawn`) is checked as
+    `ocpstab._io.check_output` checks a file (not a folder, not read-only, ...), so that a file that
+    cannot be written is found before the first point, not after the work.  Nothing is changed here:
+    a refused file stays as it is.
     """
     path = folder / RESUME_FILE
     for name in OUTPUTS:
         if (folder / name).is_dir():
             raise InputError(f"cannot write {str(folder / name)!r}: it is a folder")
+    for name in OUTPUTS if drawn else tuple(n for n in OUTPUTS if n != "phase.png"):
+        check_output(folder / name)
     state = None
     if check_resume_path(path):
         size = path.stat().st_size
