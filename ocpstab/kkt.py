@@ -32,7 +32,7 @@ from .errors import InputError
 from .linear.linearise import hamiltonian_matrix
 from .linear.spectra import ANGLE_TOL
 from .pipeline import transcribe
-from .problem import Problem
+from .problem import Problem, check_dt, check_problem
 from .scheme import RKScheme, Scheme, as_scheme
 from .tableau._nodes import pencil_eigenvalues
 
@@ -40,6 +40,8 @@ __all__ = ["KKTModes", "direct_kkt_modes", "direct_kkt_oscillates", "direct_kkt_
 
 #: Steps of the transcription the blocks are read from: the middle one is away from both ends.
 _STEPS = 3
+#: No modes (a theory that could not be computed).
+_NONE = np.empty(0, dtype=complex)
 
 
 def _blocks(problem: Problem, scheme: Scheme | RKScheme) -> tuple:
@@ -79,6 +81,16 @@ def _reaches_beyond(M: ca.DM, rows: list[int], keep: list[int]) -> bool:
     return bool(np.any(np.asarray(sub.nonzeros())[outside] != 0.0))
 
 
+def _checked(problem: object, dt: object, scheme: object, values: object) -> tuple:
+    """The arguments of the KKT theory, validated: (problem, dt, scheme, every parameter value)."""
+    problem = check_problem(problem)
+    dt = check_dt(dt)
+    scheme = as_scheme(scheme)
+    if values is not None and not isinstance(values, Mapping):
+        raise InputError(f"`values` must be a mapping of parameter names to numbers, got {type(values).__name__}")
+    return problem, dt, scheme, problem.values(dict(values or {}))
+
+
 def direct_kkt_pencil(
     problem: Problem, dt: float, scheme: Scheme | RKScheme | str, values: Mapping[str, float]
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -98,14 +110,14 @@ def direct_kkt_pencil(
     Raises
     ------
     InputError
-        For a problem that is not linear-quadratic, or whose KKT rows of a step reach beyond the two
-        neighbouring blocks (a τ-step with 0 < τ < 1).
+        For an invalid argument (naming it), a problem that is not linear-quadratic, or one whose KKT
+        rows of a step reach beyond the two neighbouring blocks (a τ-step with 0 < τ < 1).
     """
+    problem, dt, scheme, values = _checked(problem, dt, scheme, values)
     if not problem.is_linear_quadratic:
         raise InputError(
             f"the direct KKT recurrence is the theory of a linear-quadratic problem; model '{problem.name}' is not"
         )
-    scheme = as_scheme(scheme)
     tr, rows_w, rows_g, (prev_w, prev_g), (cur_w, cur_g) = _blocks(problem, scheme)
     P = tr.parameters(dt, scheme, values)
     _, J = tr.derivatives[1](np.zeros(tr.size), P)  # constant: the problem is linear-quadratic
@@ -141,7 +153,8 @@ class KKTModes:
         The modes |z| > 1, by decreasing modulus (their reciprocals are the decaying ones).
     oscillatory : bool or None
         Some mode lies within `ANGLE_TOL` of the negative real axis; None where that is not judged
-        (continuous dynamics that turn).
+        (continuous dynamics that turn) or cannot be computed (a KKT matrix that is not finite, a
+        pencil singular for every shift, a linear-algebra failure): then `modes` may be empty.
     reason : str
         Why `oscillatory` is None ("" otherwise).
     """
@@ -161,17 +174,38 @@ def kkt_modes(problem: Problem, dt: float, scheme: Scheme | RKScheme | str, valu
     and the continuous dynamics do not turn: every eigenvalue of the continuous Hamiltonian matrix real
     (the jellyfish, the heat equation).  Where they turn, a discrete mode must be paired with its
     continuous counterpart to tell a numerical turn from a physical one, which the recurrence's extra
-    modes (those of the node controls) do not allow: not judged.
+    modes (those of the node controls) do not allow: not judged.  A numerical failure (a model whose
+    derivatives are not finite at the point, a pencil singular for every shift) is not judged either,
+    with the reason, never an exception.
+
+    Raises
+    ------
+    InputError
+        For an invalid argument (`problem` not a Problem, `dt` not a positive finite number, an
+        unknown scheme, invalid parameter values), naming it, and as `direct_kkt_pencil`.
     """
+    problem, dt, scheme, values = _checked(problem, dt, scheme, values)
     E, F = direct_kkt_pencil(problem, dt, scheme, values)
-    rank = np.linalg.matrix_rank(F)
-    if rank < ca.sprank(ca.sparsify(ca.DM(F)).sparsity()) and "alpha" in values:
-        other = {**values, "alpha": float(values["alpha"]) * 1.37}
-        rank = max(rank, np.linalg.matrix_rank(direct_kkt_pencil(problem, dt, scheme, other)[1]))
-    z = pencil_eigenvalues(E, F)
+    where = f"model '{problem.name}' at dt = {dt:g}" + (f", alpha = {values['alpha']:g}" if "alpha" in values else "")
+    if not (np.all(np.isfinite(E)) and np.all(np.isfinite(F))):
+        return KKTModes(_NONE, None, f"the KKT matrix of {where} is not finite (NaN or infinite derivatives)")
+    try:
+        rank = np.linalg.matrix_rank(F)
+        if rank < ca.sprank(ca.sparsify(ca.DM(F)).sparsity()) and "alpha" in values:
+            other = {**values, "alpha": float(values["alpha"]) * 1.37}
+            F_other = direct_kkt_pencil(problem, dt, scheme, other)[1]
+            if np.all(np.isfinite(F_other)):
+                rank = max(rank, np.linalg.matrix_rank(F_other))
+        z = pencil_eigenvalues(E, F)
+        mu = np.linalg.eigvals(hamiltonian_matrix(problem, values))
+    except InputError as exc:  # the pencil is singular for every shift
+        return KKTModes(_NONE, None, f"{exc} ({where})")
+    except np.linalg.LinAlgError as exc:
+        return KKTModes(_NONE, None, f"the KKT pencil of {where} cannot be solved ({exc})")
     z = z[np.argsort(-np.abs(z), kind="stable")][F.shape[0] - rank :]
     modes = z[np.abs(z) > 1.0]
-    mu = np.linalg.eigvals(hamiltonian_matrix(problem, values))
+    if not np.all(np.isfinite(mu)):
+        return KKTModes(modes, None, f"the continuous Hamiltonian matrix of {where} is not finite")
     if np.any(np.abs(mu.imag) > 1e-9 * np.maximum(1.0, np.abs(mu))):
         turning = complex(mu[np.argmax(np.abs(mu.imag))])
         reason = (
