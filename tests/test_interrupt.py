@@ -122,3 +122,57 @@ def test_interrupt_inside_a_serial_sweep_point_then_resume(tmp_path):
     assert len(interrupted) == 1 and interrupted[0]["status"] == "success"
     table = json.loads((folder / "phase.json").read_text())["records"]
     assert len(table) == 4 and all(r["status"] == "success" for r in table)
+
+
+# ---------------------------------------------------------------------- the errors CasADi makes of an interrupt
+def _casadi_swallowed() -> RuntimeError:
+    return RuntimeError(
+        "Error in Function::call for 'indirect' [Newton] at .../casadi/core/function.cpp:514:\nKeyboardInterrupt"
+    )
+
+
+def _exception_set() -> SystemError:
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ki:
+            raise SystemError("<function DM.__array__> returned a result with an exception set") from ki
+    except SystemError as exc:
+        return exc
+
+
+@pytest.mark.parametrize("make", [_casadi_swallowed, _exception_set], ids=["RuntimeError", "SystemError"])
+def test_an_error_made_of_an_interrupt_ends_the_command_with_130(monkeypatch, capsys, make):
+    import ocpstab.commands.solve as solve_command
+    from ocpstab.cli import main
+
+    def interrupted(*args, **kwargs):
+        raise make()
+
+    monkeypatch.setattr(solve_command, "solve_point", interrupted)
+    assert main(["solve", "jellyfish", "--tau", "MP", "--alpha", "1e-2", "--dt", "0.1"]) == 130
+    captured = capsys.readouterr()
+    assert captured.err.splitlines() == ["ocpstab: interrupted"] and captured.out == ""
+
+
+@pytest.mark.parametrize("make", [_casadi_swallowed, _exception_set], ids=["RuntimeError", "SystemError"])
+def test_an_error_made_of_an_interrupt_is_not_a_sweep_point(tmp_path, monkeypatch, make):
+    import ocpstab.sweep._point as point_module
+    from ocpstab.models import load_model
+    from ocpstab.sweep import run_sweep
+
+    real, calls = point_module._solve, []
+
+    def second_interrupted(*args, **kwargs):
+        calls.append(args)
+        if len(calls) == 2:
+            raise make()
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(point_module, "_solve", second_interrupted)
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(load_model("jellyfish"), alpha=(1e-3, 1e-2, 2), dt=(0.1, 0.2, 2), jobs=1, out=out)
+    records = _records(out / "phase.jsonl")
+    assert len(records) == 1 and records[0]["status"] == "success"  # the first point kept, the second not made up
+    assert sorted(p.name for p in out.iterdir()) == ["phase.jsonl"]

@@ -12,6 +12,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
+from ._interrupt import watch_interrupts
 
 __all__ = ["DEFAULT_IPOPT_OPTIONS", "WARM_START_OPTIONS", "validate_ipopt_options"]
 
@@ -51,7 +52,7 @@ def _probe(options: Mapping[str, Any]) -> str | None:
     """Try `options` on a one-variable NLP; return Ipopt's complaint, or None if accepted."""
     z = ca.SX.sym("z")
     buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
+    with watch_interrupts(), contextlib.redirect_stdout(buf):  # a Ctrl-C here is not Ipopt's complaint
         try:
             S = ca.nlpsol(
                 "probe",

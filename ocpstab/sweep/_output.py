@@ -14,6 +14,7 @@ import numpy as np
 from .._io import write_json, write_text
 from ..errors import InputError
 from ..methods import method_for
+from ..methods._interrupt import is_interrupt
 from ..problem import Problem
 from ..stability import theoretical_onset
 from ._spec import FIELDS, Sweep, SweepSpec, scheme_of
@@ -73,6 +74,8 @@ def with_theory(sweep: Sweep, problem: Problem) -> Sweep:
     try:
         curves = theory_curves(sweep.spec, problem, missing=missing)
     except Exception as exc:  # theory is an overlay; the table stands without it
+        if is_interrupt(exc):  # but a Ctrl-C inside it ends the run
+            raise KeyboardInterrupt from None
         note = f"theory curves unavailable: {type(exc).__name__}: {exc}"
         return Sweep(sweep.spec, sweep.records, (*sweep.notes, note), sweep.seconds, sweep.folder, ())
     return Sweep(sweep.spec, sweep.records, (*sweep.notes, *missing), sweep.seconds, sweep.folder, tuple(curves))
