@@ -35,13 +35,14 @@ from typing import Any
 
 import numpy as np
 
-from ._step import model_parameters, parameter_vector, step_for
+from ._step import parameter_vector, step_for
 from .closed_form import closed_form_comparison
 from .errors import InputError
 from .linear.dichotomy import dichotomy_verdict
-from .methods import Direct, Indirect, Method, Outcome, Start, method_for
+from .methods import Direct, Indirect, Method, Outcome, method_for
 from .methods._cache import cached_transcription
 from .methods._interrupt import watch_interrupts
+from .methods._start import start_from
 from .problem import MAX_STEPS, Problem, check_problem
 from .result import Result, Status
 from .scheme import MP, RKScheme, Scheme, as_scheme
@@ -111,7 +112,7 @@ def solve(
     dt = values["T"] / N  # accepted to 1e-9 relative; snapped so that t_N = T exactly
     P = parameter_vector(problem, dt, scheme, values)
     t_u = scheme.control_times(np.linspace(0.0, N * dt, N + 1), dt)
-    start = _start(problem, N, P, guess, bounds, t_u)
+    start = start_from(problem, N, P, guess, bounds, t_u)
     with watch_interrupts():  # a Ctrl-C inside a solver ends the solve, whatever the method made of it
         tr, build_s = cached_transcription(m, problem, N, step_for(scheme))
         outcome = m.run(tr, P, start, scheme)
@@ -122,7 +123,8 @@ def solve(
 
 
 def _checked(problem: Problem, dt: float, scheme: Any, params: Mapping[str, object] | None, method: Any) -> tuple:
-    """The checks of a solve before anything is built: (problem, method, scheme, values, bounds, N)."""
+    """The checks of a solve before anything is built: the problem, the method and the scheme it takes, the values and
+    the bounds they give, Δt dividing T, the memory cap.  Returns (problem, method, scheme, values, bounds, N)."""
     problem = check_problem(problem)
     m = method_for(method)
     scheme = m.check_scheme(as_scheme(scheme))
@@ -133,25 +135,8 @@ def _checked(problem: Problem, dt: float, scheme: Any, params: Mapping[str, obje
     return problem, m, scheme, values, bounds, N
 
 
-def check_point(
-    problem: Problem,
-    dt: float,
-    scheme: Scheme | RKScheme | float | str = MP,
-    params: Mapping[str, object] | None = None,
-    *,
-    method: str | Method = "indirect",
-) -> int:
-    """Check the inputs of one solve as `solve` does, building and solving nothing; returns N.
-
-    The checks every command and sweep makes of each point before its first solve: the problem, the
-    method and the scheme it accepts, the parameter values and the control bounds they give, Δt
-    dividing T, and the memory cap (`check_memory`, with ``OCPSTAB_MEMORY_CAP`` parsed).
-
-    Raises
-    ------
-    InputError
-        As `solve` would, naming the argument.
-    """
+def check_point(problem: Problem, dt: float, scheme: Any = MP, params: Any = None, *, method: Any = "indirect") -> int:
+    """N, once every check `solve` makes before it builds (`_checked`) has passed; else the InputError it raises."""
     return _checked(problem, dt, scheme, params, method)[-1]
 
 
@@ -265,72 +250,6 @@ def check_memory(problem: Problem, method: Method, N: int, scheme: Scheme | RKSc
         f"{advice}; or raise the cap with the environment variable OCPSTAB_MEMORY_CAP (for example "
         f"OCPSTAB_MEMORY_CAP=16G, or none), if the machine has the memory"
     )
-
-
-# ---------------------------------------------------------------------- the guess
-def _start(
-    problem: Problem, N: int, P: np.ndarray, guess: Any, bounds: tuple | None = None, t_u: np.ndarray | None = None
-) -> Start:
-    """The canonical initial point (validated once, for every method); `t_u` the scheme's control times."""
-    nx, nu = problem.nx, problem.nu
-    nc = N if t_u is None else t_u.shape[0]  # control rows: N s
-    if guess is None:
-        x0 = np.asarray(problem.functions["x0"](model_parameters(problem, P)), dtype=float).ravel()
-        u0 = np.zeros((nc, nu)) if bounds is None else np.tile(np.clip(0.0, *bounds), (nc, 1))
-        return Start(np.tile(x0, (N + 1, 1)), u0, default=True)
-    if isinstance(guess, Result):
-        if guess.N != N:
-            raise InputError(f"`guess` is a result with N = {guess.N}, expected N = {N}")
-        if guess.x.shape != (N + 1, nx) or guess.u.ndim != 2 or guess.u.shape[1] != nu or guess.u.shape[0] % N:
-            raise InputError(f"`guess` is a result of another model (x {guess.x.shape}, u {guess.u.shape})")
-        lam = guess.lam if guess.lam.shape == (N + 1, nx) and np.all(np.isfinite(guess.lam)) else None
-        same = guess.u.shape[0] == nc  # controls of another scheme with as many rows are used as they are
-        u = _finite(guess.u, "u") if same else _resampled(guess, t_u)
-        mult = guess.multipliers if guess.multipliers is not None and lam is not None and same else None
-        return Start(_finite(guess.x, "x"), u, lam, mult)
-    if isinstance(guess, Mapping):
-        missing = {"x", "u"} - set(guess)
-        if missing:
-            raise InputError(f"`guess` mapping lacks keys {sorted(missing)}; it needs x and u (lam optional)")
-        x = _shaped(guess["x"], (N + 1, nx), "x")
-        u = _shaped(guess["u"], (nc, nu), "u")
-        lam = None if guess.get("lam") is None else _shaped(guess["lam"], (N + 1, nx), "lam")
-        return Start(x, u, lam)
-    try:
-        vector = np.asarray(guess, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise InputError(
-            f"`guess` must be a Result, a mapping with x, u (and lam), or the raw unknown vector, "
-            f"got {type(guess).__name__}"
-        ) from None
-    x0 = np.asarray(problem.functions["x0"](model_parameters(problem, P)), dtype=float).ravel()
-    return Start(np.tile(x0, (N + 1, 1)), np.zeros((nc, nu)), vector=_finite(vector, "vector"))
-
-
-def _resampled(guess: Result, t_u: np.ndarray) -> np.ndarray:
-    """The guess's controls interpolated linearly (held beyond its ends) to the times `t_u`."""
-    u = _finite(guess.u, "u")
-    order = np.argsort(guess.t_u, kind="stable")
-    return np.column_stack([np.interp(t_u, guess.t_u[order], u[order, j]) for j in range(u.shape[1])])
-
-
-def _shaped(value: Any, shape: tuple[int, int], key: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"`guess['{key}']` must be an array of numbers of shape {shape}") from None
-    if arr.size != shape[0] * shape[1]:
-        what = "at the scheme's control times" if key == "u" else f"for N = {shape[0] - 1}"
-        raise InputError(f"`guess['{key}']` must have shape {shape} {what}, got {arr.shape}")
-    return _finite(arr.reshape(shape), key)
-
-
-def _finite(arr: np.ndarray, key: str) -> np.ndarray:
-    arr = np.asarray(arr, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        bad = int(np.sum(~np.isfinite(arr)))
-        raise InputError(f"`guess` must be finite; its {key} has {bad} NaN or infinite entries")
-    return arr
 
 
 # ---------------------------------------------------------------------- the result
