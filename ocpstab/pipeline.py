@@ -123,11 +123,16 @@ def solve(
 
 
 def _checked(problem: Problem, dt: float, scheme: Any, params: Mapping[str, object] | None, method: Any) -> tuple:
-    """The checks of a solve before anything is built: the problem, the method and the scheme it takes, the values and
-    the bounds they give, Δt dividing T, the memory cap.  Returns (problem, method, scheme, values, bounds, N)."""
+    """The checks of a solve before anything is built, as (problem, method, scheme, values, bounds, N).
+
+    The problem (a regular control for the indirect method), the method and the scheme it takes, the
+    values and the bounds they give, Δt dividing T, the memory cap.
+    """
     problem = check_problem(problem)
     m = method_for(method)
     scheme = m.check_scheme(as_scheme(scheme))
+    if isinstance(m, Indirect):  # as its build would, before anything is built
+        problem.require_regular_control("the indirect method")
     values = problem.values(params)
     bounds = problem.control_bounds(values) if problem.has_bounds else None
     N = problem.steps(values, dt)

@@ -36,6 +36,17 @@ def make():
                           initial_state=0.0, horizon=1.0, control_bounds={"u": (lo, hi)})
 """
 
+#: A control entering linearly (∂²H/∂u² ≡ 0): the indirect method cannot determine it.
+SINGULAR_MODEL = """
+import casadi as ca
+from ocpstab import Problem
+
+def make():
+    x, u, alpha = ca.SX.sym("x"), ca.SX.sym("u"), ca.SX.sym("alpha")
+    return Problem.define(name="singular", states=x, controls=u, parameters=[(alpha, 1e-2)], dynamics=u,
+                          running_cost=x**2 + alpha * u, initial_state=1.0, horizon=1.0)
+"""
+
 GRID = ["--alpha", "1e-3:1e-2:2", "--dt", "0.1:0.2:2", "--jobs", "1", "--no-progress"]
 
 
@@ -64,6 +75,11 @@ def _box(tmp_path) -> str:
     return f"{tmp_path / 'box.py'}:make"
 
 
+def _singular(tmp_path) -> str:
+    (tmp_path / "singular.py").write_text(SINGULAR_MODEL)
+    return f"{tmp_path / 'singular.py'}:make"
+
+
 #: (environment, arguments after `phase`, text of the one error line)
 PHASE_CASES = {
     "memory cap 1K": ({"OCPSTAB_MEMORY_CAP": "1K"}, ["jellyfish"], "above the cap"),
@@ -75,11 +91,12 @@ PHASE_CASES = {
         ["jellyfish", "--method", "direct", "--scheme", "gauss2/trapezoidal"],
         "pairs the costates with its adjoint",
     ),
+    "indirect needs a regular control": ({}, ["{singular}"], "needs ∂²H/∂u² to be invertible"),
 }
 
 
 def _phase_argv(case_args, tmp_path):
-    argv = [a.format(box=_box(tmp_path)) for a in case_args]
+    argv = [a.format(box=_box(tmp_path), singular=_singular(tmp_path)) for a in case_args]
     grid = list(GRID)
     if "--dt" in argv:  # the case gives its own dt range
         i = grid.index("--dt")
@@ -106,6 +123,8 @@ def _api_case(case, tmp_path):
         problem, kwargs["dt"] = load_model("heat:nx=500"), (1e-4, 2e-4, 2)
     elif case == "bounds lo > hi":
         problem, kwargs["overrides"] = load_model(_box(tmp_path)), {"u_lo": 2.0}
+    elif case == "indirect needs a regular control":
+        problem = load_model(_singular(tmp_path))
     elif case == "direct refuses the pairing":
         problem, kwargs["methods"], kwargs["taus"] = load_model("jellyfish"), ("direct",), ("gauss2/trapezoidal",)
     else:
