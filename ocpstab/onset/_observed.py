@@ -10,6 +10,8 @@ from typing import Any
 from .._zigzag import NOISE_RTOL, THRESHOLD, check_noise_rtol, check_threshold, oscillation_index
 from ..errors import InputError
 from ..methods import Method, method_for
+from ..methods._interrupt import is_interrupt
+from ..pipeline import check_point
 from ..pipeline import solve as run_solve
 from ..problem import Problem, check_problem
 from ..result import Result
@@ -192,6 +194,8 @@ def observed_onset(
     problem.steps(values, dt)
     m = method_for(method)
     if solve is None:
+        for alpha in (hi, lo):  # what a solve of the search would refuse, before the theory and the first solve
+            check_point(problem, dt, scheme, {**values, "alpha": alpha}, method=m)
         solve, solver = resolve_solve(problem, m, scheme, values)
     elif not callable(solve):
         raise InputError(f"`solve` must be a callable (dt, alpha) -> Result, got {type(solve).__name__}")
@@ -220,6 +224,8 @@ def observed_onset(
         except InputError:
             raise
         except Exception as exc:  # a solve that raises is a failed probe, never a conclusion
+            if is_interrupt(exc):  # but a Ctrl-C inside a solver ends the search
+                raise KeyboardInterrupt from None
             errors.append(f"{type(exc).__name__}: {exc}")
             return None
         if not isinstance(r, Result):
