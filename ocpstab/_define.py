@@ -60,13 +60,27 @@ def check_free(expr: ca.SX, allowed: Sequence[ca.SX], argument: str, allowed_tex
         ) from None
 
 
-def _bound_expression(value: object, where: str, p: ca.SX) -> ca.SX:
+def check_bound_symbols(value: ca.SX, p: ca.SX, where: str, declared: Mapping[str, ca.SX]) -> None:
+    """A bound may use the parameters only; a state or a control in it is named as such, not as undeclared."""
+    used = {str(s) for s in ca.symvar(value)} - {str(s) for s in ca.symvar(p)}
+    for kind, symbols in declared.items():
+        hit = sorted(used & {str(s) for s in ca.symvar(symbols)})
+        if hit:
+            raise ModelError(
+                f"`control_bounds` {where} depends on the {kind}(s) {hit}: control bounds may depend only on the "
+                "parameters (numbers or parameter expressions, which --set and sweeps reach); a bound that depends "
+                "on the state is a path constraint, which control_bounds does not express"
+            )
+    check_free(value, [p], f"control_bounds {where}", "the declared parameters")
+
+
+def _bound_expression(value: object, where: str, p: ca.SX, declared: Mapping[str, ca.SX]) -> ca.SX:
     if isinstance(value, ca.MX):
         raise ModelError(f"`control_bounds` {where} must be a number or a casadi.SX expression, got casadi.MX")
     if isinstance(value, ca.SX):
         if value.numel() != 1:
             raise ModelError(f"`control_bounds` {where} must be a scalar, got shape {value.shape}")
-        check_free(value, [p], f"control_bounds {where}", "the declared parameters")
+        check_bound_symbols(value, p, where, declared)
         return value
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ModelError(
@@ -77,8 +91,11 @@ def _bound_expression(value: object, where: str, p: ca.SX) -> ca.SX:
     return ca.SX(float(value))
 
 
-def control_bounds(spec: object, u: ca.SX, p: ca.SX, p_default: list[float]) -> tuple[ca.SX, ca.SX]:
-    """Lower and upper bound columns (nu, 1) of the controls from a problem's `control_bounds`."""
+def control_bounds(
+    spec: object, u: ca.SX, p: ca.SX, p_default: list[float], x: ca.SX | None = None
+) -> tuple[ca.SX, ca.SX]:
+    """Lower and upper bound columns (nu, 1) of the controls from a problem's `control_bounds` (of p only)."""
+    declared = {"control": u} if x is None else {"state": x, "control": u}
     names = [str(s) for s in ca.vertsplit(u)]
     nu = len(names)
     lo = [ca.SX(-math.inf)] * nu
@@ -101,8 +118,8 @@ def control_bounds(spec: object, u: ca.SX, p: ca.SX, p_default: list[float]) -> 
     for i, pair in pairs:
         if not (isinstance(pair, Sequence) and not isinstance(pair, (str, bytes)) and len(pair) == 2):
             raise ModelError(f"`control_bounds` of control '{names[i]}' must be a pair (lo, hi), got {pair!r}")
-        lo[i] = _bound_expression(pair[0], f"lower bound of '{names[i]}'", p)
-        hi[i] = _bound_expression(pair[1], f"upper bound of '{names[i]}'", p)
+        lo[i] = _bound_expression(pair[0], f"lower bound of '{names[i]}'", p, declared)
+        hi[i] = _bound_expression(pair[1], f"upper bound of '{names[i]}'", p, declared)
     lbu, ubu = ca.vertcat(*lo), ca.vertcat(*hi)
     lb, ub = (np.asarray(v, dtype=float).ravel() for v in ca.Function("b", [p], [lbu, ubu])(p_default))
     try:

@@ -238,9 +238,11 @@ _PREFIX = re.compile(r"^(?:ocpstab(?: [\w-]+)?: )?(?:error: )+", re.IGNORECASE)
 
 def _message(exc: BaseException) -> str:
     """The one-line message of `exc` without a leading ``ocpstab: error:`` or ``error:`` of its own."""
+    from .commands._spelling import cli_spelling
+
     text = _one_line(exc)
     stripped = _PREFIX.sub("", text)
-    return stripped or text
+    return cli_spelling(stripped or text)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -25,20 +25,93 @@ from .problem import Problem, check_problem
 from .result import Result, closed_form_drawable, jsonable
 from .scheme import RKScheme, Scheme, as_scheme
 
-__all__ = ["Comparison", "compare", "differences", "oscillation", "oscillation_text", "solve_indirect_from_direct"]
+__all__ = [
+    "Comparison",
+    "agreement",
+    "compare",
+    "differences",
+    "oscillation",
+    "oscillation_text",
+    "solve_indirect_from_direct",
+]
 
 
 def oscillation(result: Result) -> float:
-    """The oscillation index of a result (`ocpstab.oscillation.oscillation_index`, the max over x, u, λ)."""
+    """The oscillation index of a result (`ocpstab.oscillation.oscillation_index`, the max over x, u, λ).
+
+    NaN for a result with NaN or infinite values: such a trajectory has no zig-zag to measure.
+    """
+    if not all(np.all(np.isfinite(a)) for a in (result.x, result.u, result.lam)):
+        return math.nan
     return float(oscillation_index(result).value)
 
 
 def oscillation_text(index: float, threshold: float = THRESHOLD) -> str:
-    """An oscillation index as a human line shows it: ``2.6e-06 (oscillatory)``, ``0 (smooth)``."""
+    """An oscillation index as a human line shows it: ``2.6e-06 (oscillatory)``, ``0 (smooth)``.
+
+    NaN (a solution that is not finite) reads ``not measured (the solution is not finite)``.
+    """
     for name, value in (("index", index), ("threshold", threshold)):
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise InputError(f"`{name}` must be a number, got {value!r}")
+    if not math.isfinite(index):
+        return "not measured (the solution is not finite)"
     return f"{fmt_error(index)} ({'oscillatory' if index > threshold else 'smooth'})"
+
+
+#: Two solutions of the same discrete equations are distinct when they differ by more than this, relative
+#: (max |Δx| or |Δu| against max(1, max |x|), max(1, max |u|)), or their costs by more than `COST_RTOL`.
+SOLUTION_RTOL = 1e-5
+COST_RTOL = 1e-7
+
+
+def agreement(indirect: Result, direct: Result, diff: Mapping[str, float]) -> dict[str, Any]:
+    """Whether the two methods found one solution, two, or cannot be told apart by the numbers alone.
+
+    When both succeeded and the direct pairing is the indirect scheme (MP, Gauss: the same discrete
+    equations), the discretisation explains no difference: solutions further apart than `SOLUTION_RTOL`
+    (or costs than `COST_RTOL`) are two solutions, local optima of one discrete problem, and the lower
+    cost is named.  With different pairings the methods solve different equations, whose difference
+    the numbers alone do not bound: not judged (a cross-start tells).
+
+    Returns
+    -------
+    dict
+        ``same_equations`` (bool), ``distinct`` (True, False, or None when not judged), ``better``
+        (``"indirect"``, ``"direct"`` or None), ``message`` (a sentence).
+    """
+    same = indirect.pairing == direct.pairing
+    out: dict[str, Any] = {"same_equations": same, "distinct": None, "better": None}
+    if not (indirect.success and direct.success):
+        failed = " and ".join(r.method for r in (indirect, direct) if not r.success)
+        out["message"] = f"not judged: the {failed} solve did not succeed"
+        return out
+    if not same:
+        out["message"] = (
+            f"not judged: the methods solve different discrete equations (indirect {indirect.pairing.name}, "
+            f"direct {direct.pairing.name}), which differ by the discretisation"
+        )
+        return out
+    scale_x = max(1.0, float(np.max(np.abs(indirect.x), initial=0.0)))
+    scale_u = max(1.0, float(np.max(np.abs(indirect.u), initial=0.0)))
+    cost_scale = max(1.0, abs(float(indirect.cost)))
+    distinct = bool(
+        diff["x"] > SOLUTION_RTOL * scale_x
+        or diff["u"] > SOLUTION_RTOL * scale_u
+        or diff["cost"] > COST_RTOL * cost_scale
+    )
+    out["distinct"] = distinct
+    if not distinct:
+        out["message"] = "one solution: both methods solve the same discrete equations and agree"
+        return out
+    better, worse = (indirect, direct) if indirect.cost < direct.cost else (direct, indirect)
+    out["better"] = better.method
+    out["message"] = (
+        f"two different solutions of the same discrete equations (max |dx| {fmt_error(diff['x'])}, max |du| "
+        f"{fmt_error(diff['u'])}), more than the discretisation can explain: local optima; the {better.method} "
+        f"cost {fmt_value(better.cost)} is lower than the {worse.method} cost {fmt_value(worse.cost)}"
+    )
+    return out
 
 
 @dataclass(frozen=True, repr=False)
@@ -57,6 +130,11 @@ class Comparison(Summarised):
         ``{"indirect": float, "direct": float}``, the oscillation index of `ocpstab.oscillation`.
     status : dict
         ``{"indirect": str, "direct": str}``, each method's status value.
+    agreement : dict
+        Whether the methods found one solution or two (`agreement`): ``same_equations``, ``distinct``
+        (None: not judged), ``better`` (the method of the lower cost when distinct), ``message``; and,
+        after a cross-start, ``cross_start`` (per method: whether the start from the other's solution
+        was kept).
     """
 
     indirect: Result
@@ -64,6 +142,7 @@ class Comparison(Summarised):
     diff: dict[str, float]
     oscillation: dict[str, float]
     status: dict[str, str]
+    agreement: dict[str, Any] = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -100,7 +179,8 @@ class Comparison(Summarised):
         """The JSON of ``ocpstab compare --json``, as plain JSON types.
 
         ``indirect`` and ``direct`` are each `ocpstab.Result.to_dict`; ``diff``,
-        ``oscillation`` and ``status`` as the attributes (a non-finite difference is None).
+        ``oscillation``, ``status`` and ``agreement`` as the attributes (a non-finite difference or
+        index is None).
         """
         return jsonable(
             {
@@ -109,6 +189,7 @@ class Comparison(Summarised):
                 "diff": dict(self.diff),
                 "oscillation": dict(self.oscillation),
                 "status": dict(self.status),
+                "agreement": dict(self.agreement),
             }
         )
 
@@ -173,6 +254,7 @@ def compare(
     ipopt_options: Mapping[str, Any] | None = None,
     indirect: Method | None = None,
     direct: Method | None = None,
+    cross_start: bool = False,
 ) -> Comparison:
     """Solve one problem both ways with the same τ and compare.
 
@@ -191,10 +273,16 @@ def compare(
         Ipopt options of `ocpstab.methods.Direct`.
     indirect, direct : Method, optional
         The two method objects, instead of the options above.
+    cross_start : bool
+        When both solves succeed but the methods found different solutions (or solve different
+        equations), solve each method again from the other's solution (``solve(..., guess=...)``)
+        and keep, for each, the successful solve of lower cost: a local optimum of one method is
+        then replaced by the better one the other found.
 
     Returns
     -------
     Comparison
+        With `Comparison.agreement`: one solution, two (the lower cost named), or not judged.
     """
     check_problem(problem)
     scheme = as_scheme(scheme)
@@ -208,18 +296,37 @@ def compare(
         ind_method = _side(indirect, "indirect", Direct) or Indirect(**dict(indirect_options or {}))
     except TypeError as exc:
         raise InputError(f"`indirect_options`: {exc}") from None
+    if not isinstance(cross_start, bool):
+        raise InputError(f"`cross_start` must be True or False, got {cross_start!r}")
     dir_method = _side(direct, "direct", Indirect) or Direct(ipopt_options=ipopt_options)
     ind = solve(problem, dt, scheme, params, method=ind_method)
     dire = solve(problem, dt, scheme.state_scheme(), params, method=dir_method)
-    finite = all(np.all(np.isfinite(a)) for a in (ind.x, ind.u, ind.lam, dire.x, dire.u, dire.lam))
-    diff = differences(ind, dire) if finite else dict.fromkeys(("x", "u", "lam", "cost"), math.nan)
+    diff = _differences(ind, dire)
+    agree = agreement(ind, dire, diff)
+    if cross_start and ind.success and dire.success and agree["distinct"] is not False:
+        crossed = {}
+        new_dire = solve(problem, dt, scheme.state_scheme(), params, method=dir_method, guess=ind)
+        new_ind = solve(problem, dt, scheme, params, method=ind_method, guess=dire)
+        if new_dire.success and new_dire.cost < dire.cost:
+            dire, crossed["direct"] = new_dire, True
+        if new_ind.success and new_ind.cost < ind.cost:
+            ind, crossed["indirect"] = new_ind, True
+        diff = _differences(ind, dire)
+        agree = agreement(ind, dire, diff)
+        agree["cross_start"] = {"direct": crossed.get("direct", False), "indirect": crossed.get("indirect", False)}
     return Comparison(
         indirect=ind,
         direct=dire,
         diff=diff,
         oscillation={"indirect": oscillation(ind), "direct": oscillation(dire)},
         status={"indirect": ind.status.value, "direct": dire.status.value},
+        agreement=agree,
     )
+
+
+def _differences(ind: Result, dire: Result) -> dict[str, float]:
+    finite = all(np.all(np.isfinite(a)) for a in (ind.x, ind.u, ind.lam, dire.x, dire.u, dire.lam))
+    return differences(ind, dire) if finite else dict.fromkeys(("x", "u", "lam", "cost"), math.nan)
 
 
 def _side(method: object, argument: str, other: type[Method]) -> Method | None:
@@ -291,4 +398,5 @@ def solve_indirect_from_direct(
         "guess_used": usable,
     }
     message = ind.message + f" (initialised from the direct solution: {dire.status.value})"
-    return replace(ind, stats=stats, message=message, solve_s=ind.solve_s + dire.solve_s)
+    total = ind.total_s + dire.total_s
+    return replace(ind, stats=stats, message=message, solve_s=ind.solve_s + dire.solve_s, total_s=total)

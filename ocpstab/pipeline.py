@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import time
 from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
@@ -96,7 +97,9 @@ def solve(
     -------
     Result
         ``success`` is true only if the solver converged, the solution is finite, the
-        independently checked residual is within tolerance and the dichotomy is preserved.
+        independently checked residual is within tolerance and the dichotomy is preserved
+        (or cannot be judged: node controls, a control entering H linearly; ``stats["dichotomy"]``
+        and the message say so).  ``total_s`` is the time of the whole call.
         For a model with a closed form, ``closed_form`` holds it at the result's times and the
         errors against it, or why it could not be used (`ocpstab.closed_form`).
 
@@ -105,6 +108,7 @@ def solve(
     InputError
         For any invalid argument, naming it.
     """
+    begin = time.perf_counter()
     problem = check_problem(problem)
     m = method_for(method)
     scheme = m.check_scheme(as_scheme(scheme))
@@ -119,9 +123,9 @@ def solve(
     tr, build_s = cached_transcription(m, problem, N, step_for(scheme))
     outcome = m.run(tr, P, start, scheme)
     result = _result(problem, m, scheme, values, dt, N, build_s, outcome, bounds)
-    if problem.exact is None:
-        return result
-    return replace(result, closed_form=closed_form_comparison(problem, result))
+    if problem.exact is not None:
+        result = replace(result, closed_form=closed_form_comparison(problem, result))
+    return replace(result, total_s=time.perf_counter() - begin)
 
 
 def transcribe(
@@ -213,7 +217,7 @@ def memory_estimate(problem: Problem, method: Method, N: int, scheme: Scheme | R
 
 
 def _gb(b: float) -> str:
-    return f"{b / 2**30:.3g} GB"
+    return f"{b / 2**30:.3g} GiB"
 
 
 def check_memory(problem: Problem, method: Method, N: int, scheme: Scheme | RKScheme) -> None:
@@ -335,6 +339,11 @@ def _result(
             )
     t = np.linspace(0.0, N * dt, N + 1)
     stats = {**out.stats, "residual_tolerance": out.residual_limit, "build_cached": build_s == 0.0}
+    active = None if bounds is None else active_set(out.u, *bounds, out.bound_multipliers)
+    nu_bound = out.bound_multipliers
+    if nu_bound is not None and active is not None and status is Status.SUCCESS:
+        # ν = −∇ᵤH vanishes on a free control of a solution: its round-off (±1e-17) is not a multiplier
+        nu_bound = np.where(active == 0, 0.0, nu_bound)
     result = Result(
         t=t,
         x=out.x,
@@ -360,18 +369,20 @@ def _result(
         t_multipliers=None if out.multipliers is None else scheme.multiplier_times(t, dt),
         pairing=method.pairing(scheme),
         stages=_stages(method.pairing(scheme), t, dt, out.stages),
-        bound_multipliers=out.bound_multipliers,
-        active=None if bounds is None else active_set(out.u, *bounds, out.bound_multipliers),
+        bound_multipliers=nu_bound,
+        active=active,
         control_bounds=bounds,
     )
     verdict, reason = dichotomy_verdict(problem, result)
-    # a control entering H linearly (∂²H/∂u² structurally singular, solvable only directly) has no
-    # eliminated-control analysis: nothing to judge, so no flag
     if verdict is True:
         return result
-    node_controls = result.pairing.node_controls
-    if verdict is None and (status is not Status.SUCCESS or not problem.control_regular or node_controls):
-        return replace(result, stats={**stats, "dichotomy": reason}) if node_controls else result
+    # node controls and a control entering H linearly (∂²H/∂u² ≡ 0) have no one-step map on (x, λ):
+    # nothing to judge, so no flag; the result says so
+    if verdict is None and reason.startswith("not judged"):
+        said = f"{message} The dichotomy is {reason}." if status is Status.SUCCESS else message
+        return replace(result, message=said, stats={**stats, "dichotomy": reason})
+    if verdict is None and status is not Status.SUCCESS:
+        return result
     flag = Status.DICHOTOMY_LOST if verdict is False else Status.DICHOTOMY_UNKNOWN
     was = f" (solver outcome: {status.value})" if status is not Status.SUCCESS else ""
     message = f"{out.solver_message}{was}. {flag.explanation} {reason}"

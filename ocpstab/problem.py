@@ -271,7 +271,7 @@ class Problem:
         check_free(L, [x, u, p], "running_cost", text)
         check_free(phi, [x, p], "terminal_cost", "the states and declared parameters")
         check_free(x0, [p], "initial_state", "the declared parameters")
-        lbu, ubu = control_bounds_of(control_bounds, u, p, [q.default for q in params])
+        lbu, ubu = control_bounds_of(control_bounds, u, p, [q.default for q in params], x)
         if not (ca.depends_on(f, u) or ca.depends_on(L, u)):
             raise ModelError("the controls enter neither `dynamics` nor `running_cost`")
         alpha = symbols[names.index("alpha")]
@@ -350,7 +350,8 @@ class Problem:
             raise ModelError(
                 f"{what} needs ∂²H/∂u² to be invertible, but for model '{self.name}' it is structurally singular "
                 "(a control that enters the Hamiltonian linearly: a singular or bang-bang problem); add a term "
-                "strictly convex in u to `running_cost`, e.g. alpha/2 * u**2"
+                "strictly convex in u to `running_cost`, e.g. alpha/2 * u**2, or solve it by the direct method "
+                "(method='direct', whose solve does not judge the dichotomy of such a problem)"
             )
 
     @property

@@ -15,7 +15,7 @@ import numpy as np
 
 from ._format import Summarised, fmt_error, fmt_seconds, fmt_value, html_table, jsonable
 from .errors import InputError, OcpstabError
-from .scheme import RKScheme, Scheme, scheme_from_dict, tableau_dict
+from .scheme import NODES_SUFFIX, RKScheme, Scheme, scheme_from_dict, tableau_dict
 
 __all__ = ["Result", "SolveFailed", "Status", "jsonable"]
 
@@ -92,7 +92,8 @@ class Result(Summarised):
     residual : float
         Max-norm of the discrete optimality equations at the returned point.
     build_s, solve_s : float
-        Seconds spent building (0 when reused from the cache) and solving.
+        Seconds spent building (0 when reused from the cache) and solving (for the direct method
+        with control bounds, its active-set polish included, kept or not).
     method : str
         ``"indirect"`` or ``"direct"``.
     scheme : Scheme or RKScheme
@@ -138,6 +139,9 @@ class Result(Summarised):
         ``lam`` at `t`, `t_u`, `t_lam`) and ``error_vs_exact`` (their max abs errors), or
         ``exact_error`` (why the closed form could not be used at this point); None for a
         model without one.
+    total_s : float
+        Seconds the whole `ocpstab.solve` call took: validation, build, solve, the status and
+        dichotomy checks and the closed form (NaN for a result not made by `ocpstab.solve`).
     """
 
     t: np.ndarray
@@ -168,6 +172,7 @@ class Result(Summarised):
     control_bounds: tuple[np.ndarray, np.ndarray] | None = None
     closed_form: dict[str, Any] | None = None
     stages: dict[str, np.ndarray] | None = None
+    total_s: float = math.nan
 
     def __post_init__(self) -> None:
         if self.pairing is None:
@@ -212,7 +217,13 @@ class Result(Summarised):
         """A small HTML table for notebooks: the summary, iterations, time, errors and the message."""
         _, rows = self._summary()
         rows.append(("iterations", fmt_value(self.iterations)))
-        rows.append(("time", f"build {fmt_seconds(self.build_s)}, solve {fmt_seconds(self.solve_s)}"))
+        rows.append(
+            (
+                "time",
+                f"build {fmt_seconds(self.build_s)}, solve {fmt_seconds(self.solve_s)}, "
+                f"total {fmt_seconds(self.total_s)}",
+            )
+        )
         cf = self.closed_form or {}
         if "error_vs_exact" in cf:
             rows.append(("error vs exact", ", ".join(f"{k} {fmt_error(v)}" for k, v in cf["error_vs_exact"].items())))
@@ -261,6 +272,7 @@ class Result(Summarised):
             "tau_costate": self.scheme.to_dict()["tau_costate"],
             "scheme": self.scheme.name,
             "tableau": tableau_dict(self.scheme),
+            "controls": getattr(self.scheme, "controls", None),
             "alpha": self.alpha,
             "dt": self.dt,
             "N": self.N,
@@ -277,7 +289,7 @@ class Result(Summarised):
             "message": self.message,
             "iterations": self.iterations,
             "residual": self.residual,
-            "timing": {"build_s": self.build_s, "solve_s": self.solve_s},
+            "timing": {"build_s": self.build_s, "solve_s": self.solve_s, "total_s": self.total_s},
             "stats": self.stats,
             "multipliers": self.multipliers,
             "t_multipliers": self.t_multipliers,
@@ -355,14 +367,18 @@ class Result(Summarised):
         """The result of a `to_dict` mapping (or the parsed JSON of ``ocpstab solve --json``).
 
         Arrays come back as float ndarrays (None read as NaN; `active` as integers, the
-        missing bounds of `control_bounds` as ∓inf), `scheme` and `pairing` as `Scheme`,
-        `status` as `Status`, `cost` and `residual` None as NaN.  `stats` stays as JSON gave
-        it (its arrays are lists).
+        missing bounds of `control_bounds` as ∓inf), `scheme` and `pairing` as `Scheme` or
+        `RKScheme` (with its ``controls``; a file without that key takes them from the scheme's
+        name), `status` as `Status`, `cost` and `residual` None as NaN.  `stats` stays as JSON
+        gave it (its arrays are lists).  Every key is checked for its type (``success`` a JSON
+        boolean, numbers numbers, strings strings), ``success`` against ``status`` (true exactly
+        for ``success``), and ``scheme`` against the scheme rebuilt from the tableau.
 
         Raises
         ------
         InputError
-            If a key of a result is missing or malformed; `where` names the source.
+            If a key of a result is missing, malformed or inconsistent with another; the message
+            names the key, and `where` the source.
         """
         if not isinstance(data, Mapping):
             raise InputError(f"{where} must hold a JSON object (a result), got {type(data).__name__}")
@@ -370,6 +386,8 @@ class Result(Summarised):
         if missing:
             raise InputError(f"{where} is not a result (from Result.to_json or ocpstab solve --json): lacks {missing}")
         try:
+            status, success = _status(data)
+            timing = _mapping(data, "timing")
             result = cls(
                 t=_array(data["t"]),
                 x=_array(data["x"], 2),
@@ -377,20 +395,21 @@ class Result(Summarised):
                 t_u=_array(data["t_u"]),
                 lam=_array(data["lam"], 2),
                 t_lam=_array(data["t_lam"]),
-                cost=_float(data["cost"]),
-                success=bool(data["success"]),
-                status=Status(data["status"]),
-                message=str(data["message"]),
-                iterations=None if data["iterations"] is None else int(data["iterations"]),
-                residual=_float(data["residual"]),
-                build_s=_float(data["timing"]["build_s"]),
-                solve_s=_float(data["timing"]["solve_s"]),
-                method=str(data["method"]),
-                scheme=scheme_from_dict(data),
-                params={str(k): _float(v) for k, v in data["params"].items()},
-                dt=_float(data["dt"]),
-                model=str(data["model"]),
-                stats=dict(data.get("stats") or {}),
+                cost=_number(data, "cost"),
+                success=success,
+                status=status,
+                message=_text(data, "message"),
+                iterations=_count(data, "iterations"),
+                residual=_number(data, "residual"),
+                build_s=_number(timing, "build_s", "timing"),
+                solve_s=_number(timing, "solve_s", "timing"),
+                total_s=_number(timing, "total_s", "timing") if "total_s" in timing else math.nan,
+                method=_text(data, "method"),
+                scheme=_named_scheme(data),
+                params={str(k): _number(data["params"], k, "params") for k in _mapping(data, "params")},
+                dt=_number(data, "dt"),
+                model=_text(data, "model"),
+                stats=dict(_mapping(data, "stats") if data.get("stats") is not None else {}),
                 multipliers=_optional(data.get("multipliers"), 2),
                 t_multipliers=_optional(data.get("t_multipliers")),
                 pairing=_scheme(data.get("pairing")),
@@ -431,6 +450,72 @@ def _check_shapes(r: Result) -> None:
 
 def _float(value: Any) -> float:
     return math.nan if value is None else float(value)
+
+
+def _number(data: Mapping[str, Any], key: str, parent: str = "") -> float:
+    """`data[key]`, a JSON number (None read as NaN); an InputError naming the key otherwise."""
+    value = data[key]
+    if value is None:
+        return math.nan
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        name = f"{parent}.{key}" if parent else key
+        raise InputError(f"key `{name}` must be a number (or null), got {value!r}")
+    return float(value)
+
+
+def _text(data: Mapping[str, Any], key: str) -> str:
+    value = data[key]
+    if not isinstance(value, str):
+        raise InputError(f"key `{key}` must be a string, got {value!r}")
+    return value
+
+
+def _count(data: Mapping[str, Any], key: str) -> int | None:
+    value = data[key]
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise InputError(f"key `{key}` must be an integer ≥ 0 (or null), got {value!r}")
+    return value
+
+
+def _mapping(data: Mapping[str, Any], key: str) -> Mapping[str, Any]:
+    value = data[key]
+    if not isinstance(value, Mapping):
+        raise InputError(f"key `{key}` must be a JSON object, got {value!r}")
+    return value
+
+
+def _status(data: Mapping[str, Any]) -> tuple[Status, bool]:
+    """`status` and `success`, each of its type and consistent with the other (success exactly for ``success``)."""
+    value, success = data["status"], data["success"]
+    try:
+        status = Status(value)
+    except ValueError:
+        raise InputError(f"key `status` must be one of {', '.join(s.value for s in Status)}, got {value!r}") from None
+    if not isinstance(success, bool):
+        raise InputError(f"key `success` must be true or false (a JSON boolean), got {success!r}")
+    if success != (status is Status.SUCCESS):
+        raise InputError(
+            f"key `success` is {str(success).lower()} but key `status` is {status.value!r}: a result succeeds "
+            "exactly when its status is 'success'"
+        )
+    return status, success
+
+
+def _named_scheme(data: Mapping[str, Any]) -> Scheme | RKScheme:
+    """The scheme of a result's JSON; its node controls from ``controls`` or, in older files, from its name."""
+    value = dict(data)
+    name = data.get("scheme")
+    if name is not None and not isinstance(name, str):
+        raise InputError(f"key `scheme` must be a scheme's name (a string), got {name!r}")
+    if value.get("controls") is None and value.get("tableau") is not None:
+        state = (name or "").partition("/")[0]
+        value["controls"] = "nodes" if state.endswith(NODES_SUFFIX) else "stages"
+    scheme = scheme_from_dict(value)
+    if name is not None and name != scheme.name:
+        raise InputError(f"key `scheme` is {name!r}, but the scheme its other keys describe is {scheme.name!r}")
+    return scheme
 
 
 def _array(value: Any, ndim: int = 1) -> np.ndarray:

@@ -403,7 +403,7 @@ def scheme_from_dict(value: Any) -> Scheme | RKScheme:
         )
 
     costate = read(tab["costate"]) if tab.get("costate") is not None else None
-    return RKScheme(read(tab), costate, value.get("controls", "stages"))
+    return RKScheme(read(tab), costate, value.get("controls") or "stages")
 
 
 def as_scheme(scheme: Scheme | RKScheme | float | str) -> Scheme | RKScheme:

@@ -376,7 +376,8 @@ def direct_scheme(args: argparse.Namespace, scheme: Scheme | RKScheme) -> Scheme
         Naming ``--tau-costate`` (``--costate``) and the one value the direct method accepts.
     """
     if isinstance(scheme, RKScheme):
-        if scheme.is_partitioned and scheme.costate != scheme.direct_pairing().costate:
+        given = getattr(args, "costate", None) is not None
+        if (given or scheme.is_partitioned) and scheme.costate != scheme.direct_pairing().costate:
             raise InputError(
                 f"`--costate` = {args.costate} cannot be used with --method direct: the direct transcription pairs "
                 f"{scheme.tableau.name} with its adjoint tableau; give --costate adjoint or leave it out (or use "

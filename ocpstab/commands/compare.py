@@ -14,6 +14,7 @@ from ._common import (
     quiet_stdout,
     resolve_point,
     say,
+    warn,
     write_outputs,
 )
 from .solve import warn_exact
@@ -33,6 +34,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_point_arguments(p)
     add_json_argument(p, "indirect, direct and diff")
     add_plot_argument(p, "both solutions (and the closed form where there is one)")
+    p.add_argument(
+        "--cross-start",
+        action="store_true",
+        help="when the methods find different solutions, solve each again from the other's solution and keep "
+        "the lower cost of each (a local optimum of one is replaced by the better one the other found)",
+    )
     p.set_defaults(run=run)
 
 
@@ -42,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     point = resolve_point(args)
     check_outputs(args)
     with quiet_stdout():
-        c = compare(point.problem, point.dt, point.scheme, point.values)
+        c = compare(point.problem, point.dt, point.scheme, point.values, cross_start=args.cross_start)
     document = c.to_dict()
     write_outputs(args, document, lambda: c.plot(point.problem))
     warn_exact(args, document["indirect"], document["direct"])
@@ -55,4 +62,8 @@ def run(args: argparse.Namespace) -> int:
             say(args, line if r.success else f"{line}; {r.message}")
         diff = ", ".join(f"{k} {fmt_error(v)}" for k, v in c.diff.items())
         say(args, f"max |indirect - direct|: {diff}")
+    if c.agreement.get("distinct"):
+        advice = "" if args.cross_start else "; --cross-start solves each method again from the other's solution"
+        note = f"{c.agreement['message']}{advice}"
+        say(args, f"note: {note}") if args.json is None else warn(args, note)
     return 0 if c.direct.success else 1

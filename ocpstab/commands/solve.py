@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -98,7 +99,7 @@ def result_line(result: Result) -> str:
         f"{result.model} {result.method} {result.scheme.name} alpha={fmt_value(result.alpha)} "
         f"dt={fmt_value(result.dt)}: {result.status.value}, cost {fmt_value(result.cost)}, "
         f"residual {fmt_error(result.residual)}, {fmt_value(result.iterations)} iterations, "
-        f"{fmt_seconds(result.solve_s)}"
+        f"{fmt_seconds(result.total_s if math.isfinite(result.total_s) else result.solve_s)}"
     )
     return line if result.success else f"{line}; {result.message}"
 

@@ -53,6 +53,11 @@ def stability_payload(problem, values, scheme, dt: float, method: str) -> tuple[
     from ..stability import analyse, analyse_result, theoretical_onset
 
     analysed = method_for(method).pairing(scheme)
+    if method == "direct" and not problem.control_regular:
+        problem.require_regular_control(
+            f"stability --method direct analyses the indirect scheme the direct solution satisfies (its pairing "
+            f"{analysed.name}); the indirect method"
+        )
     head = {"model": problem.name, "method": method, "scheme": analysed, "warns_on": "dichotomy_preserved"}
     if problem.is_linear_quadratic:
         rep = analyse(problem, dt, analysed, values)

@@ -20,7 +20,13 @@ from ..scheme import Scheme
 from .linearise import linearise_result, point_spectra
 from .spectra import GROWTH_TOL, classifiable, count_growing
 
-__all__ = ["dichotomy_verdict", "dichotomy_warning", "free_arc_dichotomy", "lq_dichotomy"]
+__all__ = ["NOT_JUDGED_SINGULAR", "dichotomy_verdict", "dichotomy_warning", "free_arc_dichotomy", "lq_dichotomy"]
+
+#: Why the dichotomy of a solve of a problem whose control enters the Hamiltonian linearly is not judged.
+NOT_JUDGED_SINGULAR = (
+    "not judged: the control enters the Hamiltonian linearly (∂²H/∂u² ≡ 0, a bang-bang or singular problem), so "
+    "∇ᵤH = 0 does not determine the control and the discrete system has no one-step map on (x, lambda) to judge"
+)
 
 
 def _fmt(v: complex) -> str:
@@ -97,8 +103,10 @@ def dichotomy_verdict(problem: Problem, result: Result) -> tuple[bool | None, st
     Not judged: a point or step where the model gives NaN or infinite derivatives (for example
     parameter values at which 1/α or 1/m overflow); the steps of a nonlinear solution that can
     be judged still are.  Not judged either: a scheme with node controls
-    (``RKScheme(..., controls="nodes")``), which has no one-step map on (x, λ); the pipeline does
-    not flag such a solve and records the reason in ``stats["dichotomy"]``.
+    (``RKScheme(..., controls="nodes")``), which has no one-step map on (x, λ), and a problem whose
+    control enters the Hamiltonian linearly (∂²H/∂u² structurally zero: the control cannot be
+    eliminated at any step, so a linearisation would count modes of a map that does not exist); the
+    pipeline does not flag such a solve and records the reason in ``stats["dichotomy"]`` and the message.
     """
     problem = check_problem(problem)
     if not isinstance(result, Result):
@@ -107,6 +115,9 @@ def dichotomy_verdict(problem: Problem, result: Result) -> tuple[bool | None, st
         # node controls couple two steps through the shared control: no one-step map on (x, λ) to judge
         # (the jellyfish's pencil keeps a reciprocal pair off the unit circle, docs/theory-rk.md)
         return None, "not judged: node controls have no one-step map on (x, lambda)"
+    if not problem.control_regular:
+        # ∂²H/∂u² ≡ 0: ∇ᵤH = 0 does not determine u, so no step has a control to eliminate and no map on (x, λ)
+        return None, NOT_JUDGED_SINGULAR
     if problem.is_linear_quadratic:
         counts = lq_dichotomy(problem, result.dt, result.pairing, result.params)
         if counts is None:

@@ -372,7 +372,9 @@ class Indirect(Method):
         finite = bool(np.all(np.isfinite(final.w)))
         stats: dict[str, Any] = {
             "solver": tr.solver,
-            "solver_status": final.solver_message,
+            # what decided the outcome: the solver's own status, or the residual check where that decided
+            "solver_status": final.outcome or final.solver_message,
+            "solver_return_status": final.solver_message,
             "attempts": len(attempts),
             "continuation": list(path_done),
             "unknowns": tr.size,

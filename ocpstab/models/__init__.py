@@ -123,7 +123,13 @@ def _parse_options(name: str, text: str) -> dict[str, Any]:
         if not eq or not key or not value:
             raise ModelError(f"option {item.strip()!r} of model {name!r} must be KEY=VALUE ({_OPTIONS_FORM})")
         if key not in declared:
-            raise ModelError(f"unknown option `{key}` of model {name!r}; its options: {', '.join(declared)}")
+            hint = ""
+            if key in MODELS[name]().parameter_names:
+                hint = (
+                    f"; `{key}` is a parameter of the model, not an option of its spec: give its value as "
+                    f"--set {key}={value} on the command line (params={{'{key}': {value}}} in Python)"
+                )
+            raise ModelError(f"unknown option `{key}` of model {name!r}; its options: {', '.join(declared)}{hint}")
         if key in out:
             raise ModelError(f"option `{key}` of model {name!r} is given twice")
         out[key] = _convert(name, key, value, declared[key])

@@ -57,14 +57,15 @@ def classify(method: str, problem: Problem, result: Result) -> dict[str, Any]:
     ``unknown`` elsewhere).
     """
     osc = oscillation_index(result)
-    index = float(osc.value)
+    # a trajectory with NaN or infinite values has no zig-zag to measure: its index is unknown, not infinite
+    finite = bool(np.all(np.isfinite(result.x)) and np.all(np.isfinite(result.lam)) and np.all(np.isfinite(result.u)))
+    index = float(osc.value) if finite else math.nan
     observed_osc = bool(result.success and osc.oscillatory)
-    theory_class = None
     if result.pairing.node_controls:  # no one-step map: the direct KKT recurrence (symplectic: no dichotomy lost)
         theory_osc, dich, rho, known = _node_control_theory(problem, result)
-        theory_class = None if known else "unknown"
     else:
-        theory_osc, dich, rho = _one_step_theory(problem, result)
+        theory_osc, dich, rho, known = _one_step_theory(problem, result)
+    theory_class = None if known else "unknown"
     return {
         "success": bool(result.success),
         "status": result.status.value,
@@ -78,21 +79,26 @@ def classify(method: str, problem: Problem, result: Result) -> dict[str, Any]:
     }
 
 
-def _one_step_theory(problem: Problem, result: Result) -> tuple[bool, bool, float]:
-    """(theory oscillatory, dichotomy preserved, spectral radius) from the one-step map of the point's pairing."""
+def _one_step_theory(problem: Problem, result: Result) -> tuple[bool, bool, float, bool]:
+    """(theory oscillatory, dichotomy preserved, spectral radius, known) from the one-step map of the point's pairing.
+
+    A nonlinear model's theory is the linearisation along the solution: unknown (flag False, as for a point
+    that failed) when the solution is not finite or the control enters the Hamiltonian linearly (no map).
+    """
     spectra = point_spectra(problem, result.dt, result.pairing, result.params) if problem.is_linear_quadratic else None
     if spectra is not None and classifiable(spectra[1], result.dt):
         # the spectra the solve's dichotomy check took (kept by point_spectra), classified as `analyse` does
         d, c = spectra
         cl = classify_spectra(d, c, result.dt)
-        return bool(cl.oscillatory), bool(cl.dichotomy_preserved), float(np.max(np.abs(d)))
+        return bool(cl.oscillatory), bool(cl.dichotomy_preserved), float(np.max(np.abs(d))), True
     if problem.is_linear_quadratic:  # not finite there: `analyse` says why (an error record)
         rep = analyse(problem, result.dt, result.pairing, result.params)
-        return bool(rep.oscillatory), bool(rep.dichotomy_preserved), float(rep.spectral_radius)
-    if np.all(np.isfinite(result.x)) and np.all(np.isfinite(result.lam)):
+        return bool(rep.oscillatory), bool(rep.dichotomy_preserved), float(rep.spectral_radius), True
+    if problem.control_regular and np.all(np.isfinite(result.x)) and np.all(np.isfinite(result.lam)):
         st = analyse_result(problem, result)
-        return bool(np.any(st.oscillatory)), bool(np.all(st.dichotomy_preserved)), float(np.max(st.spectral_radius))
-    return False, False, math.nan
+        osc, kept = bool(np.any(st.oscillatory)), bool(np.all(st.dichotomy_preserved))
+        return osc, kept, float(np.max(st.spectral_radius)), True
+    return False, False, math.nan, False
 
 
 def _node_control_theory(problem: Problem, result: Result) -> tuple[bool, bool, float, bool]:

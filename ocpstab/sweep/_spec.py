@@ -100,7 +100,7 @@ def scheme_entry(value: object, argument: str = "taus") -> float | str:
         (`ocpstab.scheme.as_scheme`); a preset's name with a pairing or controls it cannot take says why.
     """
     if isinstance(value, RKScheme):
-        return value.name
+        return _named_scheme(value, argument)
     if isinstance(value, str):
         try:
             scheme = as_scheme(value)
@@ -112,6 +112,26 @@ def scheme_entry(value: object, argument: str = "taus") -> float | str:
             raise InputError(f"`{argument}` entries must be τ values or Runge-Kutta scheme names, got {value!r}")
         return scheme.name
     return Scheme(value).tau  # type: ignore[arg-type]
+
+
+def _named_scheme(scheme: RKScheme, argument: str) -> str:
+    """The name of `scheme` when that name rebuilds it exactly (a sweep records and rebuilds schemes by name)."""
+    try:
+        rebuilt = as_scheme(scheme.name)
+    except InputError:
+        rebuilt = None
+    if rebuilt == scheme:
+        return scheme.name
+    why = (
+        f"the name {scheme.name!r} is that of a preset whose tableau differs from this one's"
+        if rebuilt is not None
+        else f"the name {scheme.name!r} is not a preset's"
+    )
+    raise InputError(
+        f"`{argument}` entry RKScheme {scheme.name!r}: a sweep records each scheme by its name and rebuilds it from "
+        f"that name in its workers and on resume, and {why}; sweep a preset (one of {', '.join(RK_SCHEME_NAMES)}, "
+        "with /COSTATE or -nodes), or solve this tableau point by point with ocpstab.solve"
+    )
 
 
 def scheme_of(entry: float | str) -> Scheme | RKScheme:
