@@ -23,7 +23,7 @@ from ocpstab import InputError, Result, RKScheme, Scheme, Status
 from ocpstab.cli import main
 from ocpstab.compare import compare, oscillation, oscillation_text
 from ocpstab.errors import ModelError
-from ocpstab.methods.direct import POLISH_MAX_ITER
+from ocpstab.methods import direct as direct_method
 from ocpstab.models import load_model
 from ocpstab.scheme import as_scheme
 from ocpstab.sweep import run_sweep
@@ -269,7 +269,7 @@ def test_the_reported_time_is_the_time_spent(model):
     assert r.total_s >= wall - 0.01 and r.total_s <= wall
     polish = r.stats["polish"]
     assert r.solve_s >= polish["seconds"]
-    assert polish["iterations"] <= 6 * POLISH_MAX_ITER
+    assert polish["iterations"] <= 6 * direct_method.POLISH_MAX_ITER
     if not problem.control_regular:
         assert polish["outcome"].startswith("skipped") and polish["rounds"] == 0
     assert json.loads(r.to_json())["timing"]["total_s"] == pytest.approx(r.total_s)
@@ -382,3 +382,39 @@ def test_command_line_messages_use_the_command_line_spelling(tmp_path, capsys):
     # the API keeps the Python spelling
     with pytest.raises(InputError, match=r"resume=True"):
         run_sweep(load_model("jellyfish"), alpha=(1e-2, 1e-1, 2), dt=(0.5, 1.0, 2), out=tmp_path, jobs=1)
+
+
+def test_a_sweep_resumes_its_own_points_of_unknown_theory(tmp_path):
+    grid = {"alpha": (1e-2, 1e-1, 2), "dt": (0.2, 0.4, 2), "out": tmp_path, "jobs": 1}
+    problem = load_model("pendulum")  # nonlinear, node controls: no theory at its points
+    first = run_sweep(problem, methods=("direct",), taus=("trapezoidal-nodes",), **grid)
+    assert {r["theory_class"] for r in first.records} == {"unknown"}
+    again = run_sweep(problem, methods=("direct",), taus=("trapezoidal-nodes",), resume=True, **grid)
+    assert [r["theory_class"] for r in again.records] == [r["theory_class"] for r in first.records]
+
+
+@pytest.mark.parametrize("sets", [{"vt": -20.0}, {"vo": 30.0}])
+def test_jellyfish_bounded_closed_form_of_an_arc_at_minus_u_max(sets):
+    """The closed form with the saturated arc at −u_max: its optimality system, and fine-grid solves converging to it."""
+    from ocpstab.models.jellyfish_bounded import saturated_arc
+
+    problem = load_model("jellyfish-bounded")
+    values = problem.values({"alpha": 1e-2, **sets})
+    ts, side = saturated_arc(values)
+    assert side == -1.0 and 0.0 < ts < 1.0
+    t = np.linspace(0, 10, 400001)
+    e = problem.exact(t, values)
+    v, lam, u = e["x"][:, 0], e["lam"][:, 0], e["u"][:, 0]
+    keep, h = np.abs(t - ts) > 1e-3, t[1] - t[0]
+    dv, dl = np.gradient(v, h), np.gradient(lam, h)
+    assert np.abs(dv - (-v + u - 1.0))[keep][2:-2].max() < 1e-5  # m v' = −b v + u − m a
+    assert np.abs(dl - (-(v - values["vt"]) + lam))[keep][2:-2].max() < 1e-5  # λ' = −(v − v_t) + (b/m) λ
+    assert np.abs(u - np.clip(-lam / 1e-2, -50, 50)).max() < 1e-9  # u minimises H over the box
+    assert lam[-1] == pytest.approx(0.0, abs=1e-12) and v[0] == values["vo"] and u[0] == -50.0
+    far = []
+    Ns = np.array([200, 400, 800, 1600])
+    for N in Ns:  # MP: the state error is O(Δt²) away from the switch
+        r = ocpstab.solve(problem, 10 / N, "MP", values, method="direct")
+        assert r.success and "exact_error" not in r.closed_form, r.closed_form
+        far.append(np.abs(r.x - problem.exact(r.t, values)["x"])[:, 0][np.abs(r.t - ts) > 0.5].max())
+    assert abs(float(np.polyfit(np.log(10 / Ns), np.log(far), 1)[0]) - 2) < 0.1

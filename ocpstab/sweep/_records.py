@@ -131,6 +131,9 @@ def _record_error(obj: Any, ctx: _Context) -> str | None:
     if error:
         if obj["theory_class"] != "unknown" or obj["dichotomy_preserved"] or obj["theory_oscillatory"]:
             return "the theory fields of a point whose solve raised must be unknown, false, false"
+    elif obj["theory_class"] == "unknown":  # no theory at this point (node controls, a nonlinear model's NaN)
+        if obj["dichotomy_preserved"] or obj["theory_oscillatory"]:
+            return "the theory fields of a point whose theory is unknown must be false, false"
     else:
         expected = theory_class_of(obj["dichotomy_preserved"], obj["theory_oscillatory"])
         if obj["theory_class"] != expected:
