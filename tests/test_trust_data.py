@@ -395,7 +395,7 @@ def test_a_sweep_resumes_its_own_points_of_unknown_theory(tmp_path):
 
 @pytest.mark.parametrize("sets", [{"vt": -20.0}, {"vo": 30.0}])
 def test_jellyfish_bounded_closed_form_of_an_arc_at_minus_u_max(sets):
-    """The closed form with the saturated arc at −u_max: its optimality system, and fine-grid solves converging to it."""
+    """The closed form with the arc at −u_max: its optimality system, and fine-grid solves converging to it."""
     from ocpstab.models.jellyfish_bounded import saturated_arc
 
     problem = load_model("jellyfish-bounded")
