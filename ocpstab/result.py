@@ -492,7 +492,8 @@ def _status(data: Mapping[str, Any]) -> tuple[Status, bool]:
     try:
         status = Status(value)
     except ValueError:
-        raise InputError(f"key `status` must be one of {', '.join(s.value for s in Status)}, got {value!r}") from None
+        choices = ", ".join(s.value for s in Status)
+        raise ValueError(f"{value!r} is not a valid status (key `status` must be one of {choices})") from None
     if not isinstance(success, bool):
         raise InputError(f"key `success` must be true or false (a JSON boolean), got {success!r}")
     if success != (status is Status.SUCCESS):

@@ -226,7 +226,14 @@ def test_comparison_to_dict_is_what_compare_writes(tmp_path, jelly):
     assert main(["compare", "jellyfish", "--tau", "MP", "--alpha", "1e-2", "--dt", "0.1", "--json", str(out)]) == 0
     written = json.loads(out.read_text())
     api = compare(jelly, DT, MP, POINT).to_dict()
-    assert _plain(api) == [] and list(written) == list(api) == ["indirect", "direct", "diff", "oscillation", "status"]
+    assert _plain(api) == [] and list(written) == list(api) == [
+        "indirect",
+        "direct",
+        "diff",
+        "oscillation",
+        "status",
+        "agreement",
+    ]
     for d in (written, api):
         for method in ("indirect", "direct"):
             del d[method]["timing"]
