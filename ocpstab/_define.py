@@ -68,8 +68,9 @@ def check_bound_symbols(value: ca.SX, p: ca.SX, where: str, declared: Mapping[st
         if hit:
             raise ModelError(
                 f"`control_bounds` {where} depends on the {kind}(s) {hit}: control bounds may depend only on the "
-                "parameters (numbers or parameter expressions, which --set and sweeps reach); a bound that depends "
-                "on the state is a path constraint, which control_bounds does not express"
+                "parameters (numbers or parameter expressions, which --set and sweeps reach; for a bound the states "
+                "and controls are undeclared symbols); a bound that depends on the state is a path constraint, "
+                "which control_bounds does not express"
             )
     check_free(value, [p], f"control_bounds {where}", "the declared parameters")
 

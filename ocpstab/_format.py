@@ -20,11 +20,12 @@ import enum
 import html
 import math
 import numbers
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
 
+from .errors import InputError
 from .scheme import RKScheme, Scheme
 
 __all__ = [
@@ -185,3 +186,59 @@ class Summarised:
     def _repr_html_(self) -> str:
         title, rows = self._summary()
         return html_table(title, rows)
+
+
+# ---------------------------------------------------------------------- reading JSON back, typed
+def json_float(value: Any) -> float:
+    """A JSON number back as a float, null as NaN."""
+    return math.nan if value is None else float(value)
+
+
+def json_number(data: Mapping[str, Any], key: str, parent: str = "") -> float:
+    """`data[key]`, a JSON number (None read as NaN); an InputError naming the key otherwise."""
+    value = data[key]
+    if value is None:
+        return math.nan
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        name = f"{parent}.{key}" if parent else key
+        raise InputError(f"key `{name}` must be a number (or null), got {value!r}")
+    return float(value)
+
+
+def json_text(data: Mapping[str, Any], key: str) -> str:
+    """`data[key]`, a JSON string; an InputError naming the key otherwise."""
+    value = data[key]
+    if not isinstance(value, str):
+        raise InputError(f"key `{key}` must be a string, got {value!r}")
+    return value
+
+
+def json_count(data: Mapping[str, Any], key: str) -> int | None:
+    """`data[key]`, a JSON integer ≥ 0 or null; an InputError naming the key otherwise."""
+    value = data[key]
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise InputError(f"key `{key}` must be an integer ≥ 0 (or null), got {value!r}")
+    return value
+
+
+def json_object(data: Mapping[str, Any], key: str) -> Mapping[str, Any]:
+    """`data[key]`, a JSON object; an InputError naming the key otherwise."""
+    value = data[key]
+    if not isinstance(value, Mapping):
+        raise InputError(f"key `{key}` must be a JSON object, got {value!r}")
+    return value
+
+
+def json_array(value: Any, ndim: int = 1) -> np.ndarray:
+    """Nested lists of numbers (null as NaN) as a float array of `ndim` dimensions (ValueError otherwise)."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim != ndim:
+        raise ValueError(f"expected a {ndim}-dimensional array, got shape {arr.shape}")
+    return arr
+
+
+def json_optional_array(value: Any, ndim: int = 1) -> np.ndarray | None:
+    """`json_array`, or None for null."""
+    return None if value is None else json_array(value, ndim)

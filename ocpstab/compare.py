@@ -41,9 +41,10 @@ def oscillation(result: Result) -> float:
 
     NaN for a result with NaN or infinite values: such a trajectory has no zig-zag to measure.
     """
+    index = oscillation_index(result)  # validates `result`
     if not all(np.all(np.isfinite(a)) for a in (result.x, result.u, result.lam)):
         return math.nan
-    return float(oscillation_index(result).value)
+    return float(index.value)
 
 
 def oscillation_text(index: float, threshold: float = THRESHOLD) -> str:

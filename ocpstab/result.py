@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from . import _format as read
 from ._format import Summarised, fmt_error, fmt_seconds, fmt_value, html_table, jsonable
 from .errors import InputError, OcpstabError
-from .scheme import NODES_SUFFIX, RKScheme, Scheme, scheme_from_dict, tableau_dict
+from .scheme import RKScheme, Scheme, scheme_from_dict, scheme_from_result_dict, tableau_dict
 
 __all__ = ["Result", "SolveFailed", "Status", "jsonable"]
 
@@ -217,13 +218,8 @@ class Result(Summarised):
         """A small HTML table for notebooks: the summary, iterations, time, errors and the message."""
         _, rows = self._summary()
         rows.append(("iterations", fmt_value(self.iterations)))
-        rows.append(
-            (
-                "time",
-                f"build {fmt_seconds(self.build_s)}, solve {fmt_seconds(self.solve_s)}, "
-                f"total {fmt_seconds(self.total_s)}",
-            )
-        )
+        times = f"build {fmt_seconds(self.build_s)}, solve {fmt_seconds(self.solve_s)}"
+        rows.append(("time", f"{times}, total {fmt_seconds(self.total_s)}"))
         cf = self.closed_form or {}
         if "error_vs_exact" in cf:
             rows.append(("error vs exact", ", ".join(f"{k} {fmt_error(v)}" for k, v in cf["error_vs_exact"].items())))
@@ -387,33 +383,35 @@ class Result(Summarised):
             raise InputError(f"{where} is not a result (from Result.to_json or ocpstab solve --json): lacks {missing}")
         try:
             status, success = _status(data)
-            timing = _mapping(data, "timing")
+            timing = read.json_object(data, "timing")
             result = cls(
-                t=_array(data["t"]),
-                x=_array(data["x"], 2),
-                u=_array(data["u"], 2),
-                t_u=_array(data["t_u"]),
-                lam=_array(data["lam"], 2),
-                t_lam=_array(data["t_lam"]),
-                cost=_number(data, "cost"),
+                t=read.json_array(data["t"]),
+                x=read.json_array(data["x"], 2),
+                u=read.json_array(data["u"], 2),
+                t_u=read.json_array(data["t_u"]),
+                lam=read.json_array(data["lam"], 2),
+                t_lam=read.json_array(data["t_lam"]),
+                cost=read.json_number(data, "cost"),
                 success=success,
                 status=status,
-                message=_text(data, "message"),
-                iterations=_count(data, "iterations"),
-                residual=_number(data, "residual"),
-                build_s=_number(timing, "build_s", "timing"),
-                solve_s=_number(timing, "solve_s", "timing"),
-                total_s=_number(timing, "total_s", "timing") if "total_s" in timing else math.nan,
-                method=_text(data, "method"),
-                scheme=_named_scheme(data),
-                params={str(k): _number(data["params"], k, "params") for k in _mapping(data, "params")},
-                dt=_number(data, "dt"),
-                model=_text(data, "model"),
-                stats=dict(_mapping(data, "stats") if data.get("stats") is not None else {}),
-                multipliers=_optional(data.get("multipliers"), 2),
-                t_multipliers=_optional(data.get("t_multipliers")),
+                message=read.json_text(data, "message"),
+                iterations=read.json_count(data, "iterations"),
+                residual=read.json_number(data, "residual"),
+                build_s=read.json_number(timing, "build_s", "timing"),
+                solve_s=read.json_number(timing, "solve_s", "timing"),
+                total_s=read.json_number(timing, "total_s", "timing") if "total_s" in timing else math.nan,
+                method=read.json_text(data, "method"),
+                scheme=scheme_from_result_dict(data),
+                params={
+                    str(k): read.json_number(data["params"], k, "params") for k in read.json_object(data, "params")
+                },
+                dt=read.json_number(data, "dt"),
+                model=read.json_text(data, "model"),
+                stats=dict(read.json_object(data, "stats") if data.get("stats") is not None else {}),
+                multipliers=read.json_optional_array(data.get("multipliers"), 2),
+                t_multipliers=read.json_optional_array(data.get("t_multipliers")),
                 pairing=_scheme(data.get("pairing")),
-                bound_multipliers=_optional(data.get("bound_multipliers"), 2),
+                bound_multipliers=read.json_optional_array(data.get("bound_multipliers"), 2),
                 active=None if data.get("active") is None else np.asarray(data["active"], dtype=np.int8),
                 control_bounds=_bounds(data.get("control_bounds")),
                 closed_form=_closed_form(data),
@@ -448,44 +446,6 @@ def _check_shapes(r: Result) -> None:
             raise ValueError(f"`{name}` must have shape {shape} for t of {N + 1} nodes, got {getattr(r, name).shape}")
 
 
-def _float(value: Any) -> float:
-    return math.nan if value is None else float(value)
-
-
-def _number(data: Mapping[str, Any], key: str, parent: str = "") -> float:
-    """`data[key]`, a JSON number (None read as NaN); an InputError naming the key otherwise."""
-    value = data[key]
-    if value is None:
-        return math.nan
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        name = f"{parent}.{key}" if parent else key
-        raise InputError(f"key `{name}` must be a number (or null), got {value!r}")
-    return float(value)
-
-
-def _text(data: Mapping[str, Any], key: str) -> str:
-    value = data[key]
-    if not isinstance(value, str):
-        raise InputError(f"key `{key}` must be a string, got {value!r}")
-    return value
-
-
-def _count(data: Mapping[str, Any], key: str) -> int | None:
-    value = data[key]
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise InputError(f"key `{key}` must be an integer ≥ 0 (or null), got {value!r}")
-    return value
-
-
-def _mapping(data: Mapping[str, Any], key: str) -> Mapping[str, Any]:
-    value = data[key]
-    if not isinstance(value, Mapping):
-        raise InputError(f"key `{key}` must be a JSON object, got {value!r}")
-    return value
-
-
 def _status(data: Mapping[str, Any]) -> tuple[Status, bool]:
     """`status` and `success`, each of its type and consistent with the other (success exactly for ``success``)."""
     value, success = data["status"], data["success"]
@@ -504,32 +464,6 @@ def _status(data: Mapping[str, Any]) -> tuple[Status, bool]:
     return status, success
 
 
-def _named_scheme(data: Mapping[str, Any]) -> Scheme | RKScheme:
-    """The scheme of a result's JSON; its node controls from ``controls`` or, in older files, from its name."""
-    value = dict(data)
-    name = data.get("scheme")
-    if name is not None and not isinstance(name, str):
-        raise InputError(f"key `scheme` must be a scheme's name (a string), got {name!r}")
-    if value.get("controls") is None and value.get("tableau") is not None:
-        state = (name or "").partition("/")[0]
-        value["controls"] = "nodes" if state.endswith(NODES_SUFFIX) else "stages"
-    scheme = scheme_from_dict(value)
-    if name is not None and name != scheme.name:
-        raise InputError(f"key `scheme` is {name!r}, but the scheme its other keys describe is {scheme.name!r}")
-    return scheme
-
-
-def _array(value: Any, ndim: int = 1) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim != ndim:
-        raise ValueError(f"expected a {ndim}-dimensional array, got shape {arr.shape}")
-    return arr
-
-
-def _optional(value: Any, ndim: int = 1) -> np.ndarray | None:
-    return None if value is None else _array(value, ndim)
-
-
 def _scheme(value: Any) -> Scheme | RKScheme | None:
     return None if value is None else scheme_from_dict(value)
 
@@ -537,7 +471,7 @@ def _scheme(value: Any) -> Scheme | RKScheme | None:
 def _stage_values(value: Any) -> dict[str, np.ndarray] | None:
     if value is None:
         return None
-    return {k: _array(value[k], 2 if k in ("x", "lam") else 1) for k in ("t", "x", "t_lam", "lam")}
+    return {k: read.json_array(value[k], 2 if k in ("x", "lam") else 1) for k in ("t", "x", "t_lam", "lam")}
 
 
 def _bounds(value: Any) -> tuple[np.ndarray, np.ndarray] | None:
@@ -554,8 +488,8 @@ def _closed_form(data: Mapping[str, Any]) -> dict[str, Any] | None:
     if "exact" not in data:
         return None
     return {
-        "exact": {k: _array(v, 2) for k, v in data["exact"].items()},
-        "error_vs_exact": {k: _float(v) for k, v in data["error_vs_exact"].items()},
+        "exact": {k: read.json_array(v, 2) for k, v in data["exact"].items()},
+        "error_vs_exact": {k: read.json_float(v) for k, v in data["error_vs_exact"].items()},
     }
 
 

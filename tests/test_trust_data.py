@@ -349,8 +349,11 @@ def test_the_direct_method_refuses_a_costate_tableau(capsys):
 def test_the_solver_status_is_what_decided_success():
     r = ocpstab.solve(load_model("jellyfish"), 0.1, "MP", {"alpha": 1e-2})
     assert r.success
-    assert r.message.startswith(f"newton: {r.stats['solver_status']}.")
-    assert r.stats["solver_status"].startswith("solved") and r.stats["solver_return_status"] == "max_iteration_reached"
+    assert r.message.startswith(f"newton: {r.stats['outcome']}.")
+    assert r.stats["outcome"].startswith("solved (1 Newton step") and r.stats["decided_by"] == "residual check"
+    assert r.stats["solver_status"] == "max_iteration_reached"  # the solver's own word, beside what decided
+    bounded = ocpstab.solve(load_model("jellyfish-bounded"), 0.1, "MP", {"alpha": 1e-2})
+    assert bounded.stats["decided_by"] == "solver" and bounded.stats["outcome"] == bounded.stats["solver_status"]
 
 
 def test_sizes_are_printed_in_gib(monkeypatch):

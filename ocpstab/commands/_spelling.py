@@ -39,8 +39,10 @@ _ARGUMENTS = {
 }
 
 _QUOTED = re.compile(r"`([a-z_]+)`")
-#: An API message may already name the option in brackets after the argument: ``resume=True (--resume)``.
-_DOUBLED = re.compile(r"(`?)(--[a-z-]+(?:/--[a-z-]+)?(?: [a-z]+)?)\1 \(\2\)")
+#: An API message may already name the option in brackets after the argument: ``resume=True (--resume)``,
+#: ```taus` (--scheme)``; once translated, the option in brackets is the one meant.
+_DOUBLED = re.compile(r"(--[a-z-]+(?: [a-z]+)?) \(\1\)")
+_QUOTED_DOUBLED = re.compile(r"`--[a-z/-]+` \((--[a-z-]+)\)")
 
 
 def cli_spelling(message: str) -> str:
@@ -48,4 +50,5 @@ def cli_spelling(message: str) -> str:
     for pattern, replacement in _KEYWORDS:
         message = pattern.sub(replacement, message)
     message = _QUOTED.sub(lambda m: f"`{_ARGUMENTS.get(m.group(1), m.group(1))}`", message)
-    return _DOUBLED.sub(r"\1\2\1", message)
+    message = _QUOTED_DOUBLED.sub(r"`\1`", message)
+    return _DOUBLED.sub(r"\1", message)

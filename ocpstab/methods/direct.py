@@ -93,9 +93,10 @@ from ..problem import Problem
 from ..scheme import RKScheme, Scheme, as_scheme
 from ._derivatives import derivative_functions
 from ._ipopt import DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, validate_ipopt_options
+from ._polish import POLISH_MAX_ITER, per_control, polish, polish_budget
 from .base import Method, Outcome, Start, check_tol
 
-__all__ = ["DEFAULT_IPOPT_OPTIONS", "Direct", "DirectTranscription"]
+__all__ = ["DEFAULT_IPOPT_OPTIONS", "POLISH_MAX_ITER", "Direct", "DirectTranscription"]
 
 #: Whether nlpsol expands the MX graph to SX (then nlpsol's own AD is used).  Measured in
 #: benchmarks/bench_direct.py: expanding costs far more at build time (3.7 s at N = 1e4,
@@ -185,6 +186,15 @@ class DirectTranscription:
     def pack(self, x: np.ndarray, local: np.ndarray) -> np.ndarray:
         """w from the nodes (nodal x; (x, u) with node controls) and the local blocks (N, n_local)."""
         return self.layout.pack(x, local)
+
+    def polish_solver(self, max_iter: int) -> ca.Function:
+        """The warm-started NLP with Ipopt's iterations capped at `max_iter` (built once, on first use)."""
+        hit = self._warm.get(("polish", max_iter))
+        if hit is None:
+            options = {**WARM_START_OPTIONS, **self.ipopt_options, "max_iter": max_iter}
+            hit = _nlpsol(self.nlp, self.derivatives, options)
+            self._warm[("polish", max_iter)] = hit
+        return hit
 
     def warm_solver(self) -> ca.Function:
         """The same NLP with Ipopt's warm-start options added (built once, on first use)."""
@@ -362,13 +372,13 @@ class Direct(Method):
         lam_g = np.asarray(out["lam_g"]).ravel()
         lam_x = np.asarray(out["lam_x"]).ravel() if bounded else np.zeros(tr.size)
         ipopt_ok = bool(st.get("success", False))
-        polished, polish = False, {"outcome": "not tried", "rounds": 0, "iterations": 0, "seconds": 0.0}
+        polished, report = False, {"outcome": "not tried", "rounds": 0, "iterations": 0, "seconds": 0.0}
         if bounded and ipopt_ok and self.polish:
             if not problem.control_regular:
                 # with ∂²H/∂u² ≡ 0 the free controls of a re-solve have no curvature to stop them: nothing to gain
-                polish["outcome"] = "skipped: the control enters the Hamiltonian linearly"
+                report["outcome"] = "skipped: the control enters the Hamiltonian linearly"
             else:
-                better, polish = _polish(tr, P, w, lam_g, lam_x, lbx, ubx, budget=polish_budget(seconds))
+                better, report = polish(tr, P, w, lam_g, lam_x, lbx, ubx, budget=polish_budget(seconds))
                 if better is not None:
                     out, (w, lam_g, lam_x), polished = better[0], better[1:], True
         seconds = time.perf_counter() - begin  # the main solve and the polish, whether kept or not
@@ -394,10 +404,12 @@ class Direct(Method):
         nu_bound = None
         if bounded:
             # ν = λ_x[u]/(Δt b_i) = −∇ᵤH at the control (no Δt factor; b = 1 for a τ-scheme)
-            nu_bound = _per_control(lam_x[tr.control_index], tr.step.control_weights(P, N), N)
+            nu_bound = per_control(lam_x[tr.control_index], tr.step.control_weights(P, N), N)
         stats = {
             "solver": "ipopt",
             "solver_status": return_status,
+            "outcome": return_status,
+            "decided_by": "solver",
             "constraint_violation": viol,
             "lagrangian_gradient": dual,
             "lam_nodal": lam,
@@ -405,7 +417,7 @@ class Direct(Method):
             "equivalent_indirect_scheme": self.pairing(scheme).name,
             "warm_start": use_warm,
             "active_set_polish": polished,
-            "polish": polish,
+            "polish": report,
             "unknowns": tr.size,
         }
         return Outcome(
@@ -434,14 +446,6 @@ def _control_index(problem: Problem, layout: Layout, step: Step) -> np.ndarray:
     return (layout.window_offsets()[:, None, None] + step.control_offsets(problem)[None]).reshape(-1, problem.nu)
 
 
-def _per_control(values: np.ndarray, weights, N: int) -> np.ndarray:
-    """`values` (N s, nu) divided by each control's weight: Δt, Δt b_i of stage i (s, 1), or per step (N, s, 1)."""
-    if np.ndim(weights) == 0:
-        return values / weights
-    s = weights.shape[-2]
-    return (values.reshape(N, s, -1) / (weights if np.ndim(weights) == 3 else weights[None])).reshape(values.shape)
-
-
 def _bound_residual(u: np.ndarray, lam_x: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
     """Primal violation of the control bounds and violated complementarity of their multipliers.
 
@@ -457,81 +461,3 @@ def _bound_residual(u: np.ndarray, lam_x: np.ndarray, lb: np.ndarray, ub: np.nda
             np.where(np.isfinite(lb), low * (u - lb), low),
         ]
     return float(max(0.0, *(np.max(t, initial=0.0) for t in terms)))
-
-
-#: Ipopt iterations a re-solve of the active-set polish may take (it needs 1–2 where it helps).
-POLISH_MAX_ITER = 25
-#: The polish starts no re-solve once it has spent this fraction of the main solve's time (or `POLISH_MIN_S`).
-POLISH_TIME_FRACTION = 1.0
-#: Seconds the polish may always spend, however quick the main solve was.
-POLISH_MIN_S = 0.05
-
-
-def polish_budget(main_seconds: float) -> float:
-    """Seconds the active-set polish may spend after a main solve of `main_seconds`."""
-    return max(POLISH_MIN_S, POLISH_TIME_FRACTION * main_seconds)
-
-
-def _polish_solver(tr: DirectTranscription) -> ca.Function:
-    """The warm-started NLP with Ipopt's iterations capped at `POLISH_MAX_ITER` (built once, on first use)."""
-    hit = tr._warm.get("polish")
-    if hit is None:
-        options = {**WARM_START_OPTIONS, **tr.ipopt_options, "max_iter": POLISH_MAX_ITER}
-        hit = _nlpsol(tr.nlp, tr.derivatives, options)
-        tr._warm["polish"] = hit
-    return hit
-
-
-def _polish(tr: DirectTranscription, P, w, lam_g, lam_x, lbx, ubx, rounds: int = 6, budget: float = math.inf):
-    """Re-solve with the estimated active controls fixed at their bounds and the others free.
-
-    The estimate is the semismooth one: a control is held at its upper bound where u + ν ≥ ub, at its
-    lower bound where u + ν ≤ lb (ν = λ_x/Δt).  After each re-solve a free control found outside its
-    box is held at the bound it crossed and a held one whose multiplier has the wrong sign is freed
-    (a primal–dual active-set update), for at most `rounds` re-solves of at most `POLISH_MAX_ITER`
-    Ipopt iterations each, and no re-solve is started once `budget` seconds are spent.
-
-    Returns
-    -------
-    (better, report)
-        `better` is (out, w, lam_g, lam_x) of the last re-solve once its point is a KKT point of the
-        bounded problem, or None; `report` is ``{"outcome", "rounds", "iterations", "seconds"}``.
-    """
-    begin = time.perf_counter()
-    report: dict[str, Any] = {"outcome": "", "rounds": 0, "iterations": 0, "seconds": 0.0}
-
-    def done(outcome: str, better=None):
-        report.update(outcome=outcome, seconds=time.perf_counter() - begin)
-        return better, report
-
-    idx = tr.control_index.ravel()
-    u, lb, ub = w[idx], lbx[idx], ubx[idx]
-    nu_est = _per_control(lam_x[tr.control_index], tr.step.control_weights(P, tr.N), tr.N).ravel()
-    state = np.where(u + nu_est >= ub, 1, np.where(u + nu_est <= lb, -1, 0))
-    finite_lb, finite_ub = np.nan_to_num(lb, neginf=0.0), np.nan_to_num(ub, posinf=0.0)
-    slack = 1e-9 * np.maximum(1.0, np.maximum(np.abs(finite_lb), np.abs(finite_ub)))
-    solver = _polish_solver(tr)
-    x0, g0, m0 = w.copy(), lam_g, lam_x
-    for _ in range(rounds):
-        if time.perf_counter() - begin > budget:
-            return done("stopped: time budget spent")
-        held = state != 0
-        fixed = np.where(state > 0, ub, lb)
-        lbx2, ubx2 = np.full(tr.size, -np.inf), np.full(tr.size, np.inf)
-        lbx2[idx[held]] = ubx2[idx[held]] = fixed[held]
-        x0[idx[held]] = fixed[held]
-        out = solver(x0=x0, p=P, lbg=0.0, ubg=0.0, lbx=lbx2, ubx=ubx2, lam_g0=g0, lam_x0=m0)
-        st = solver.stats()
-        report["rounds"] += 1
-        report["iterations"] += int(st.get("iter_count", 0) or 0)
-        if not st.get("success", False):
-            return done(f"discarded: re-solve {st.get('return_status', 'failed')}")
-        w2, lam_g2, lam_x2 = (np.asarray(out[k]).ravel() for k in ("x", "lam_g", "lam_x"))
-        u2, mult = w2[idx], lam_x2[idx]
-        above, below = ~held & (u2 > ub + slack), ~held & (u2 < lb - slack)
-        wrong = (state > 0) & (mult < -slack) | (state < 0) & (mult > slack)
-        if not (np.any(above) or np.any(below) or np.any(wrong)):
-            return done("kept", (out, w2, lam_g2, lam_x2))
-        state = np.where(above, 1, np.where(below, -1, np.where(wrong, 0, state)))
-        x0, g0, m0 = np.clip(w2, lbx, ubx), lam_g2, lam_x2
-    return done(f"discarded: no KKT point in {rounds} re-solves")

@@ -372,9 +372,10 @@ class Indirect(Method):
         finite = bool(np.all(np.isfinite(final.w)))
         stats: dict[str, Any] = {
             "solver": tr.solver,
-            # what decided the outcome: the solver's own status, or the residual check where that decided
-            "solver_status": final.outcome or final.solver_message,
-            "solver_return_status": final.solver_message,
+            "solver_status": final.solver_message,
+            # what decided the outcome, as the message says: the solver's own status, or the residual check
+            "outcome": final.outcome or final.solver_message,
+            "decided_by": "solver" if final.outcome in ("", final.solver_message) else "residual check",
             "attempts": len(attempts),
             "continuation": list(path_done),
             "unknowns": tr.size,

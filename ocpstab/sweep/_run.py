@@ -87,8 +87,8 @@ def _make_spec(problem, methods, taus, alpha, dt, overrides) -> tuple[SweepSpec,
     nodes = [t for t in taus if isinstance(t, str) and t.endswith(NODES_SUFFIX)]
     if nodes and "indirect" in methods:
         raise InputError(
-            f"`taus`: {', '.join(nodes)} has node controls, a direct transcription only (they couple two "
-            "steps: no one-step indirect scheme); sweep them with methods=('direct',)"
+            f"`taus` (--scheme): {', '.join(nodes)} has node controls, a direct transcription only (they couple two "
+            "steps: no one-step indirect scheme); sweep them with methods=('direct',) (--method direct)"
         )
     repeated = [m for i, m in enumerate(methods) if m in methods[:i]] + [
         t if isinstance(t, str) else f"tau={t:g}" for i, t in enumerate(taus) if t in taus[:i]
@@ -198,7 +198,7 @@ def run_sweep(
     hooks = _Hooks(progress, on_record, plot)
     if out is None:
         if resume:
-            raise InputError(f"`resume` needs an output folder, {OUT}")
+            raise InputError(f"`resume` (--resume) needs an output folder, {OUT}")
         return _run(spec, problem, columns, notes, where, None, hooks)
     if not str(out).strip():
         raise InputError(f"{OUT} must name a folder, got {str(out)!r}")
@@ -259,7 +259,8 @@ def _prepare_folder(
         size = path.stat().st_size
         if size and not resume:
             raise InputError(
-                f"{str(path)!r} holds a sweep already: pass resume=True to continue it, or choose another folder"
+                f"{str(path)!r} holds a sweep already: pass resume=True (--resume) to continue it, "
+                "or choose another folder"
             )
         state = read_resume(path, spec, problem) if size else ResumeState([], 0, 0, False, ())
         try:
@@ -273,7 +274,7 @@ def _prepare_folder(
         if left and not force:
             raise InputError(
                 f"{OUT} {str(folder)!r} holds {', '.join(left)} of another run but no {RESUME_FILE}: "
-                "pass force=True to overwrite them, or choose another folder"
+                "pass force=True (--force) to overwrite them, or choose another folder"
             )
     return state, fd
 

@@ -1,0 +1,92 @@
+"""The direct method's active-set polish: a bounded re-solve with the estimated active controls fixed.
+
+An interior point leaves a nearly degenerate bound and its multiplier both about sqrt(μ) from
+complementarity; the polish fixes the controls the solution puts at a bound, frees the others and
+solves again from the solution, updating the two sets (a primal–dual active-set method), within a
+budget of Ipopt iterations and of time (`POLISH_MAX_ITER`, `polish_budget`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+__all__ = ["POLISH_MAX_ITER", "POLISH_MIN_S", "POLISH_TIME_FRACTION", "per_control", "polish", "polish_budget"]
+
+#: Ipopt iterations a re-solve of the active-set polish may take (it needs 1–2 where it helps).
+POLISH_MAX_ITER = 25
+#: The polish starts no re-solve once it has spent this fraction of the main solve's time (or `POLISH_MIN_S`).
+POLISH_TIME_FRACTION = 1.0
+#: Seconds the polish may always spend, however quick the main solve was.
+POLISH_MIN_S = 0.05
+
+
+def polish_budget(main_seconds: float) -> float:
+    """Seconds the active-set polish may spend after a main solve of `main_seconds`."""
+    return max(POLISH_MIN_S, POLISH_TIME_FRACTION * main_seconds)
+
+
+def per_control(values: np.ndarray, weights, N: int) -> np.ndarray:
+    """`values` (N s, nu) divided by each control's weight: Δt, Δt b_i of stage i (s, 1), or per step (N, s, 1)."""
+    if np.ndim(weights) == 0:
+        return values / weights
+    s = weights.shape[-2]
+    return (values.reshape(N, s, -1) / (weights if np.ndim(weights) == 3 else weights[None])).reshape(values.shape)
+
+
+def polish(tr: Any, P, w, lam_g, lam_x, lbx, ubx, rounds: int = 6, budget: float = math.inf):
+    """Re-solve with the estimated active controls fixed at their bounds and the others free.
+
+    The estimate is the semismooth one: a control is held at its upper bound where u + ν ≥ ub, at its
+    lower bound where u + ν ≤ lb (ν = λ_x/Δt).  After each re-solve a free control found outside its
+    box is held at the bound it crossed and a held one whose multiplier has the wrong sign is freed
+    (a primal–dual active-set update), for at most `rounds` re-solves of at most `POLISH_MAX_ITER`
+    Ipopt iterations each, and no re-solve is started once `budget` seconds are spent.
+
+    Returns
+    -------
+    (better, report)
+        `better` is (out, w, lam_g, lam_x) of the last re-solve once its point is a KKT point of the
+        bounded problem, or None; `report` is ``{"outcome", "rounds", "iterations", "seconds"}``.
+    """
+    begin = time.perf_counter()
+    report: dict[str, Any] = {"outcome": "", "rounds": 0, "iterations": 0, "seconds": 0.0}
+
+    def done(outcome: str, better=None):
+        report.update(outcome=outcome, seconds=time.perf_counter() - begin)
+        return better, report
+
+    idx = tr.control_index.ravel()
+    u, lb, ub = w[idx], lbx[idx], ubx[idx]
+    nu_est = per_control(lam_x[tr.control_index], tr.step.control_weights(P, tr.N), tr.N).ravel()
+    state = np.where(u + nu_est >= ub, 1, np.where(u + nu_est <= lb, -1, 0))
+    finite_lb, finite_ub = np.nan_to_num(lb, neginf=0.0), np.nan_to_num(ub, posinf=0.0)
+    slack = 1e-9 * np.maximum(1.0, np.maximum(np.abs(finite_lb), np.abs(finite_ub)))
+    solver = tr.polish_solver(POLISH_MAX_ITER)
+    x0, g0, m0 = w.copy(), lam_g, lam_x
+    for _ in range(rounds):
+        if time.perf_counter() - begin > budget:
+            return done("stopped: time budget spent")
+        held = state != 0
+        fixed = np.where(state > 0, ub, lb)
+        lbx2, ubx2 = np.full(tr.size, -np.inf), np.full(tr.size, np.inf)
+        lbx2[idx[held]] = ubx2[idx[held]] = fixed[held]
+        x0[idx[held]] = fixed[held]
+        out = solver(x0=x0, p=P, lbg=0.0, ubg=0.0, lbx=lbx2, ubx=ubx2, lam_g0=g0, lam_x0=m0)
+        st = solver.stats()
+        report["rounds"] += 1
+        report["iterations"] += int(st.get("iter_count", 0) or 0)
+        if not st.get("success", False):
+            return done(f"discarded: re-solve {st.get('return_status', 'failed')}")
+        w2, lam_g2, lam_x2 = (np.asarray(out[k]).ravel() for k in ("x", "lam_g", "lam_x"))
+        u2, mult = w2[idx], lam_x2[idx]
+        above, below = ~held & (u2 > ub + slack), ~held & (u2 < lb - slack)
+        wrong = (state > 0) & (mult < -slack) | (state < 0) & (mult > slack)
+        if not (np.any(above) or np.any(below) or np.any(wrong)):
+            return done("kept", (out, w2, lam_g2, lam_x2))
+        state = np.where(above, 1, np.where(below, -1, np.where(wrong, 0, state)))
+        x0, g0, m0 = np.clip(w2, lbx, ubx), lam_g2, lam_x2
+    return done(f"discarded: no KKT point in {rounds} re-solves")
