@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from . import _format as read
 from ._format import Summarised, fmt_error, fmt_seconds, fmt_value, html_table, jsonable
 from .errors import InputError, OcpstabError
-from .scheme import RKScheme, Scheme, scheme_from_dict, tableau_dict
+from .scheme import RKScheme, Scheme, scheme_from_dict, scheme_from_result_dict, tableau_dict
 
 __all__ = ["Result", "SolveFailed", "Status", "jsonable"]
 
@@ -92,7 +93,8 @@ class Result(Summarised):
     residual : float
         Max-norm of the discrete optimality equations at the returned point.
     build_s, solve_s : float
-        Seconds spent building (0 when reused from the cache) and solving.
+        Seconds spent building (0 when reused from the cache) and solving (for the direct method
+        with control bounds, its active-set polish included, kept or not).
     method : str
         ``"indirect"`` or ``"direct"``.
     scheme : Scheme or RKScheme
@@ -148,6 +150,9 @@ class Result(Summarised):
         (nx; λ_N − ∇ₓ(φ + νᵀψ), zero inside the bounds), ``T`` (the final time: solved when free)
         with ``final_time_bounds`` [T_min, T_max] and ``time_multiplier`` (−∂ℒ/∂T, zero inside
         them) for a free final time.  None for a problem with x(0) fixed and x(T) free.
+    total_s : float
+        Seconds the whole `ocpstab.solve` call took: validation, build, solve, the status and
+        dichotomy checks and the closed form (NaN for a result not made by `ocpstab.solve`).
     """
 
     t: np.ndarray
@@ -180,6 +185,7 @@ class Result(Summarised):
     stages: dict[str, np.ndarray] | None = None
     control_weight: str | None = "alpha"
     endpoint: dict[str, Any] | None = None
+    total_s: float = math.nan
 
     def __post_init__(self) -> None:
         if self.pairing is None:
@@ -226,7 +232,8 @@ class Result(Summarised):
         """A small HTML table for notebooks: the summary, iterations, time, errors and the message."""
         _, rows = self._summary()
         rows.append(("iterations", fmt_value(self.iterations)))
-        rows.append(("time", f"build {fmt_seconds(self.build_s)}, solve {fmt_seconds(self.solve_s)}"))
+        times = f"build {fmt_seconds(self.build_s)}, solve {fmt_seconds(self.solve_s)}"
+        rows.append(("time", f"{times}, total {fmt_seconds(self.total_s)}"))
         cf = self.closed_form or {}
         if "error_vs_exact" in cf:
             rows.append(("error vs exact", ", ".join(f"{k} {fmt_error(v)}" for k, v in cf["error_vs_exact"].items())))
@@ -275,6 +282,7 @@ class Result(Summarised):
             "tau_costate": self.scheme.to_dict()["tau_costate"],
             "scheme": self.scheme.name,
             "tableau": tableau_dict(self.scheme),
+            "controls": getattr(self.scheme, "controls", None),
             "alpha": self.alpha,
             "dt": self.dt,
             "N": self.N,
@@ -291,7 +299,7 @@ class Result(Summarised):
             "message": self.message,
             "iterations": self.iterations,
             "residual": self.residual,
-            "timing": {"build_s": self.build_s, "solve_s": self.solve_s},
+            "timing": {"build_s": self.build_s, "solve_s": self.solve_s, "total_s": self.total_s},
             "stats": self.stats,
             "multipliers": self.multipliers,
             "t_multipliers": self.t_multipliers,
@@ -373,14 +381,18 @@ class Result(Summarised):
         """The result of a `to_dict` mapping (or the parsed JSON of ``ocpstab solve --json``).
 
         Arrays come back as float ndarrays (None read as NaN; `active` as integers, the
-        missing bounds of `control_bounds` as ∓inf), `scheme` and `pairing` as `Scheme`,
-        `status` as `Status`, `cost` and `residual` None as NaN.  `stats` stays as JSON gave
-        it (its arrays are lists).
+        missing bounds of `control_bounds` as ∓inf), `scheme` and `pairing` as `Scheme` or
+        `RKScheme` (with its ``controls``; a file without that key takes them from the scheme's
+        name), `status` as `Status`, `cost` and `residual` None as NaN.  `stats` stays as JSON
+        gave it (its arrays are lists).  Every key is checked for its type (``success`` a JSON
+        boolean, numbers numbers, strings strings), ``success`` against ``status`` (true exactly
+        for ``success``), and ``scheme`` against the scheme rebuilt from the tableau.
 
         Raises
         ------
         InputError
-            If a key of a result is missing or malformed; `where` names the source.
+            If a key of a result is missing, malformed or inconsistent with another; the message
+            names the key, and `where` the source.
         """
         if not isinstance(data, Mapping):
             raise InputError(f"{where} must hold a JSON object (a result), got {type(data).__name__}")
@@ -388,31 +400,36 @@ class Result(Summarised):
         if missing:
             raise InputError(f"{where} is not a result (from Result.to_json or ocpstab solve --json): lacks {missing}")
         try:
+            status, success = _status(data)
+            timing = read.json_object(data, "timing")
             result = cls(
-                t=_array(data["t"]),
-                x=_array(data["x"], 2),
-                u=_array(data["u"], 2),
-                t_u=_array(data["t_u"]),
-                lam=_array(data["lam"], 2),
-                t_lam=_array(data["t_lam"]),
-                cost=_float(data["cost"]),
-                success=bool(data["success"]),
-                status=Status(data["status"]),
-                message=str(data["message"]),
-                iterations=None if data["iterations"] is None else int(data["iterations"]),
-                residual=_float(data["residual"]),
-                build_s=_float(data["timing"]["build_s"]),
-                solve_s=_float(data["timing"]["solve_s"]),
-                method=str(data["method"]),
-                scheme=scheme_from_dict(data),
-                params={str(k): _float(v) for k, v in data["params"].items()},
-                dt=_float(data["dt"]),
-                model=str(data["model"]),
-                stats=dict(data.get("stats") or {}),
-                multipliers=_optional(data.get("multipliers"), 2),
-                t_multipliers=_optional(data.get("t_multipliers")),
+                t=read.json_array(data["t"]),
+                x=read.json_array(data["x"], 2),
+                u=read.json_array(data["u"], 2),
+                t_u=read.json_array(data["t_u"]),
+                lam=read.json_array(data["lam"], 2),
+                t_lam=read.json_array(data["t_lam"]),
+                cost=read.json_number(data, "cost"),
+                success=success,
+                status=status,
+                message=read.json_text(data, "message"),
+                iterations=read.json_count(data, "iterations"),
+                residual=read.json_number(data, "residual"),
+                build_s=read.json_number(timing, "build_s", "timing"),
+                solve_s=read.json_number(timing, "solve_s", "timing"),
+                total_s=read.json_number(timing, "total_s", "timing") if "total_s" in timing else math.nan,
+                method=read.json_text(data, "method"),
+                scheme=scheme_from_result_dict(data),
+                params={
+                    str(k): read.json_number(data["params"], k, "params") for k in read.json_object(data, "params")
+                },
+                dt=read.json_number(data, "dt"),
+                model=read.json_text(data, "model"),
+                stats=dict(read.json_object(data, "stats") if data.get("stats") is not None else {}),
+                multipliers=read.json_optional_array(data.get("multipliers"), 2),
+                t_multipliers=read.json_optional_array(data.get("t_multipliers")),
                 pairing=_scheme(data.get("pairing")),
-                bound_multipliers=_optional(data.get("bound_multipliers"), 2),
+                bound_multipliers=read.json_optional_array(data.get("bound_multipliers"), 2),
                 active=None if data.get("active") is None else np.asarray(data["active"], dtype=np.int8),
                 control_bounds=_bounds(data.get("control_bounds")),
                 closed_form=_closed_form(data),
@@ -445,15 +462,17 @@ def _endpoint(data: Mapping[str, Any]) -> dict[str, Any] | None:
             continue
         value = data[key]
         if key in ("terminal_multipliers", "final_bound_multipliers"):
-            out[key] = _optional(value)
+            out[key] = read.json_optional_array(value)
         elif key == "final_time_bounds":  # an unbounded T_max is written as null
             out[key] = (
-                None if value is None else np.array([_float(value[0]), math.inf if value[1] is None else value[1]])
+                None
+                if value is None
+                else np.array([read.json_float(value[0]), math.inf if value[1] is None else value[1]])
             )
         elif key == "final_state_bounds":
             out[key] = None if value is None else dict(zip(("lower", "upper"), _bounds(value)))
         elif key in ("T", "time_multiplier"):
-            out[key] = None if value is None else _float(value)
+            out[key] = None if value is None else read.json_float(value)
         else:
             out[key] = None if value is None else [str(v) for v in value]
     return out
@@ -480,19 +499,22 @@ def _check_shapes(r: Result) -> None:
             raise ValueError(f"`{name}` must have shape {shape} for t of {N + 1} nodes, got {getattr(r, name).shape}")
 
 
-def _float(value: Any) -> float:
-    return math.nan if value is None else float(value)
-
-
-def _array(value: Any, ndim: int = 1) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim != ndim:
-        raise ValueError(f"expected a {ndim}-dimensional array, got shape {arr.shape}")
-    return arr
-
-
-def _optional(value: Any, ndim: int = 1) -> np.ndarray | None:
-    return None if value is None else _array(value, ndim)
+def _status(data: Mapping[str, Any]) -> tuple[Status, bool]:
+    """`status` and `success`, each of its type and consistent with the other (success exactly for ``success``)."""
+    value, success = data["status"], data["success"]
+    try:
+        status = Status(value)
+    except ValueError:
+        choices = ", ".join(s.value for s in Status)
+        raise ValueError(f"{value!r} is not a valid status (key `status` must be one of {choices})") from None
+    if not isinstance(success, bool):
+        raise InputError(f"key `success` must be true or false (a JSON boolean), got {success!r}")
+    if success != (status is Status.SUCCESS):
+        raise InputError(
+            f"key `success` is {str(success).lower()} but key `status` is {status.value!r}: a result succeeds "
+            "exactly when its status is 'success'"
+        )
+    return status, success
 
 
 def _scheme(value: Any) -> Scheme | RKScheme | None:
@@ -502,7 +524,7 @@ def _scheme(value: Any) -> Scheme | RKScheme | None:
 def _stage_values(value: Any) -> dict[str, np.ndarray] | None:
     if value is None:
         return None
-    return {k: _array(value[k], 2 if k in ("x", "lam") else 1) for k in ("t", "x", "t_lam", "lam")}
+    return {k: read.json_array(value[k], 2 if k in ("x", "lam") else 1) for k in ("t", "x", "t_lam", "lam")}
 
 
 def _bounds(value: Any) -> tuple[np.ndarray, np.ndarray] | None:
@@ -519,8 +541,8 @@ def _closed_form(data: Mapping[str, Any]) -> dict[str, Any] | None:
     if "exact" not in data:
         return None
     return {
-        "exact": {k: _array(v, 2) for k, v in data["exact"].items()},
-        "error_vs_exact": {k: _float(v) for k, v in data["error_vs_exact"].items()},
+        "exact": {k: read.json_array(v, 2) for k, v in data["exact"].items()},
+        "error_vs_exact": {k: read.json_float(v) for k, v in data["error_vs_exact"].items()},
     }
 
 

@@ -422,6 +422,9 @@ class Indirect(Method):
         stats: dict[str, Any] = {
             "solver": tr.solver,
             "solver_status": final.solver_message,
+            # what decided the outcome, as the message says: the solver's own status, or the residual check
+            "outcome": final.outcome or final.solver_message,
+            "decided_by": "solver" if final.outcome in ("", final.solver_message) else "residual check",
             "attempts": len(attempts),
             "continuation": list(path_done),
             "unknowns": tr.size,
