@@ -8,15 +8,20 @@ unpartitioned Eq. 6.
 
 from __future__ import annotations
 
+import json
 import math
 import numbers
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ._format import Summarised, fmt_error, fmt_value, html_table
+from ._jsontext import read_json_source
+from ._named import problem_of
 from .errors import InputError
 from .methods import Direct, Indirect, Method, method_for
 from .oscillation import THRESHOLD, oscillation_index
@@ -112,6 +117,78 @@ class Comparison(Summarised):
             }
         )
 
+    def to_json(self, path: str | os.PathLike | None = None) -> str | Path:
+        """The comparison as strict JSON text (`to_dict`, the JSON of ``ocpstab compare --json``), or written to `path`.
+
+        Parameters
+        ----------
+        path : str or path-like, optional
+            A file to write (atomically), ``-`` for standard output.  None: return the text.
+
+        Returns
+        -------
+        str or Path
+        """
+        text = json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n"
+        if path is None:
+            return text
+        from ._io import write_text
+
+        return write_text(path, text, "path")
+
+    @classmethod
+    def from_json(cls, source: str | os.PathLike) -> Comparison:
+        """Read a comparison written by `to_json` or ``ocpstab compare --json``.
+
+        Parameters
+        ----------
+        source : str or path-like
+            The JSON text itself (a string starting with ``{``), or the name of a file holding it.
+
+        Returns
+        -------
+        Comparison
+            Equal (``==``, field by field) to the comparison written; a difference written as
+            None (not finite) reads NaN.
+
+        Raises
+        ------
+        InputError
+            If `source` cannot be read, is not JSON, or is not a comparison.
+        """
+        data, where = read_json_source(source)
+        if not isinstance(data, Mapping) or not {"indirect", "direct", "diff", "oscillation", "status"} <= set(data):
+            raise InputError(
+                f"{where} is not a comparison (from Comparison.to_json or ocpstab compare --json): it needs the keys "
+                "indirect, direct, diff, oscillation and status"
+            )
+        try:
+            numbers_of = {
+                key: {str(k): math.nan if v is None else float(v) for k, v in dict(data[key]).items()}
+                for key in ("diff", "oscillation")
+            }
+            status = {str(k): str(v) for k, v in dict(data["status"]).items()}
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"{where} is not a well-formed comparison: {exc}") from None
+        return cls(
+            indirect=Result.from_dict(data["indirect"], f"{where}, key 'indirect',"),
+            direct=Result.from_dict(data["direct"], f"{where}, key 'direct',"),
+            diff=numbers_of["diff"],
+            oscillation=numbers_of["oscillation"],
+            status=status,
+        )
+
+    def __eq__(self, other: object) -> bool:
+        """Every field equal: both results (`Result.__eq__`), the differences, indices and statuses."""
+        if not isinstance(other, Comparison):
+            return NotImplemented
+        return (
+            self.indirect == other.indirect
+            and self.direct == other.direct
+            and self.status == other.status
+            and all(_same_numbers(getattr(self, k), getattr(other, k)) for k in ("diff", "oscillation"))
+        )
+
     def plot(self, problem: Problem | None = None, *, title: str | None = None) -> Any:
         """Both solutions (x, u, λ) laid over each other: a matplotlib Figure.
 
@@ -122,7 +199,8 @@ class Comparison(Summarised):
         ----------
         problem : Problem, optional
             The problem solved: its names label the axes, and its closed form, where it has one
-            usable at this point for both results, is drawn.
+            usable at this point for both results, is drawn.  Default: the model the results name
+            (`ocpstab._named.problem_of`).
         title : str, optional
             Default: the model, scheme, α, Δt and max|Δx|.
 
@@ -138,8 +216,13 @@ class Comparison(Summarised):
                 f"{r.model} {self.indirect.scheme.name}: α = {fmt_value(r.alpha)}, Δt = {fmt_value(r.dt)}; "
                 f"max|Δx| = {fmt_error(self.diff['x'])}"
             )
+        problem = problem_of(self.indirect) if problem is None else problem
         exact = closed_form_drawable(self.indirect, problem) and closed_form_drawable(self.direct, problem)
         return plots.plot_solutions([self.indirect, self.direct], title=title, problem=problem, exact=exact)
+
+
+def _same_numbers(a: Mapping[str, float], b: Mapping[str, float]) -> bool:
+    return a.keys() == b.keys() and all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in a)
 
 
 def _maxabs(a: np.ndarray, b: np.ndarray) -> float:

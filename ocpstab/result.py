@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 
 from ._format import Summarised, fmt_error, fmt_seconds, fmt_value, html_table, jsonable
+from ._named import problem_of
+from ._values import results_close, results_equal
 from .errors import InputError, OcpstabError
 from .scheme import RKScheme, Scheme, scheme_from_dict, tableau_dict
 
@@ -189,6 +191,22 @@ class Result(Summarised):
             raise SolveFailed(f"{self.method} {self.scheme.name} solve failed ({self.status.value}): {self.message}")
         return self
 
+    def __eq__(self, other: object) -> bool:
+        """Every field equal (arrays exactly, NaN equal to NaN; `stats` as JSON writes it): see `allclose`."""
+        return results_equal(self, other) if isinstance(other, Result) else NotImplemented
+
+    def allclose(self, other: Result, rtol: float = 1e-9, atol: float = 0.0) -> bool:
+        """Whether `other` is the same discrete solution to ``|a − b| ≤ atol + rtol·|b|`` (NaN equal to NaN).
+
+        Compared: the model and N (exactly), the times, `x`, `u`, `lam`, `cost`, `dt` and `params`.  Not
+        compared: the method, scheme, status and diagnostics (timings, iterations, residual, message,
+        `stats`, multipliers), so the indirect and direct solutions of one system (τ = ½) are close.
+        `rtol`, `atol` must be non-negative (the defaults are those of `math.isclose`).
+        """
+        if not isinstance(other, Result):
+            raise InputError(f"`other` must be an ocpstab.Result, got {type(other).__name__}")
+        return results_close(self, other, rtol, atol)
+
     # ------------------------------------------------------------------ what a user sees
     def _summary(self) -> tuple[str, list[tuple[str, str]]]:
         rows = [
@@ -222,7 +240,7 @@ class Result(Summarised):
         return html_table("Result", rows)
 
     def plot(self, problem: Any = None, **kwargs: Any) -> Any:
-        """The states, controls and costates over time: a matplotlib Figure.
+        """The states, controls and costates over time (maps for many states, `plot_solutions`): a Figure.
 
         Calls `ocpstab.plots.plot_solutions` (imported here, inside the method: the one import
         of this module from a higher layer, so that plotting stays in `ocpstab.plots` and
@@ -232,9 +250,10 @@ class Result(Summarised):
         ----------
         problem : Problem, optional
             The problem solved: its state and control names label the axes, and its closed form,
-            where it has one usable at this point, is drawn.
+            where it has one usable at this point, is drawn.  Default: the model the result
+            names (`ocpstab._named.problem_of`), where it can be found without running code.
         **kwargs
-            Passed to `ocpstab.plots.plot_solutions` (``title``).
+            Passed to `ocpstab.plots.plot_solutions` (``title``, ``view``).
 
         Returns
         -------
@@ -242,6 +261,7 @@ class Result(Summarised):
         """
         from . import plots
 
+        problem = problem_of(self) if problem is None else problem
         return plots.plot_solutions([self], problem=problem, exact=closed_form_drawable(self, problem), **kwargs)
 
     # ------------------------------------------------------------------ serialisation

@@ -23,7 +23,14 @@ PACKAGE = ROOT / "ocpstab"
 
 #: The only imports allowed to point up: the notebook conveniences `Result.plot` and `Comparison.plot`
 #: import the plotting module inside the method (plotting itself stays in ocpstab.plots).
-UPWARD_ALLOWED = {("ocpstab.result", "ocpstab.plots"), ("ocpstab.compare", "ocpstab.plots")}
+#: `ocpstab._named` (the problem a result or sweep names, for those plots) imports the registry the same way,
+#: and `Sweep.plot` imports the plotting module as `Result.plot` does.
+UPWARD_ALLOWED = {
+    ("ocpstab.result", "ocpstab.plots"),
+    ("ocpstab.compare", "ocpstab.plots"),
+    ("ocpstab._named", "ocpstab.models"),
+    ("ocpstab.sweep._views", "ocpstab.plots"),
+}
 
 #: Module prefix → layer; an import may point only to the same layer or a lower one.  The longest prefix wins.
 LAYERS: dict[str, float] = {
@@ -33,6 +40,9 @@ LAYERS: dict[str, float] = {
     "ocpstab.result": 0,
     "ocpstab._io": 0,  # writing files atomically (imports errors and _format)
     "ocpstab._format": 0,
+    "ocpstab._values": 0,  # comparing two results' values (Result.__eq__, Result.allclose)
+    "ocpstab._jsontext": 0,  # JSON given as text or a file name
+    "ocpstab._named": 0,  # the problem a result names (imports the registry inside its function)
     "ocpstab._memo": 0,  # the one memo of builds per problem  # number formatting, summaries, JSON conversion
     "ocpstab.tableau": 0,  # Runge–Kutta tableaux and their theory (data)
     "ocpstab._step": 1,

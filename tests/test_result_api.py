@@ -321,9 +321,16 @@ def test_result_plot_draws_the_solution_and_the_closed_form(jelly, results):
         assert [ax.get_ylabel() for ax in fig.axes] == ["v", "u", "λ[v]"]
     finally:
         plt.close(fig)
-    fig = r.plot()  # without the problem: no closed form
+    fig = r.plot()  # without the problem: the model the result names, with its closed form
+    try:
+        assert [len(ax.get_lines()) for ax in fig.axes] == [2, 2, 2]
+        assert [ax.get_ylabel() for ax in fig.axes] == ["v", "u", "λ[v]"]
+    finally:
+        plt.close(fig)
+    fig = dataclasses.replace(r, model="not-a-model").plot()  # a name found nowhere: no closed form
     try:
         assert [len(ax.get_lines()) for ax in fig.axes] == [1, 1, 1]
+        assert [ax.get_ylabel() for ax in fig.axes] == ["x[0]", "u[0]", "λ[x[0]]"]
     finally:
         plt.close(fig)
 

@@ -25,6 +25,7 @@ __all__ = [
     "jellyfish_bounded",
     "jellyfish_exact",
     "load_model",
+    "loaded_problem",
     "model_options",
     "pendulum",
     "pendulum_bounded",
@@ -91,6 +92,26 @@ def load_model(spec: str | Problem) -> Problem:
     if ":" in spec or spec.endswith(".py"):
         return _from_file(spec)
     raise ModelError(f"unknown model {spec!r}; built-in models: {', '.join(MODELS)}, or give {_FORM}")
+
+
+def loaded_problem(name: str) -> Problem | None:
+    """The problem whose `Problem.name` (or `Problem.source`) is `name`, found without running a user's code.
+
+    A built-in model by its name (``heat:nx=50``, as a result records it), or the one model loaded
+    from a file in this process under that name or source; None otherwise (an unknown name, a name two loaded
+    files share, a file not loaded here: a file named in a result read from JSON is never imported).
+    """
+    if not isinstance(name, str) or not name:
+        return None
+    head, sep, rest = name.partition(":")
+    if head in MODELS:
+        try:
+            problem = _builtin(head, _parse_options(head, rest) if sep else {})
+        except ModelError:
+            return None
+        return problem if problem.name == name else None
+    found = {id(p): p for key, p in _LOADED.items() if isinstance(key, tuple) and name in (p.name, p.source)}
+    return next(iter(found.values())) if len(found) == 1 else None
 
 
 def model_options(name: str) -> dict[str, Any]:

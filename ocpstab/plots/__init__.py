@@ -18,13 +18,19 @@ from ..errors import InputError
 from ..problem import Problem
 from ..result import Result
 
-__all__ = ["ClosedForm", "plot_pendulum_fig4", "plot_pendulum_onset", "plot_phase", "plot_solutions"]
+__all__ = ["MAX_LINES", "ClosedForm", "plot_pendulum_fig4", "plot_pendulum_onset", "plot_phase", "plot_solutions"]
 from ._checks import ClosedForm as ClosedForm
 from ._checks import _check_results, _closed_values, _mapping, _rows
 from ._files import check_figure_output as check_figure_output
 from ._files import figure_formats as figure_formats
 from ._files import render_figure as render_figure
 from ._files import save_figure as save_figure
+from ._maps import plot_maps
+
+#: The most states `plot_solutions` draws as one panel each (``view="auto"``); more get space–time maps.
+MAX_LINES = 6
+#: The views of `plot_solutions`.
+VIEWS = ("auto", "lines", "maps")
 
 #: How the k-th result is drawn in `plot_solutions`: the first as a line, the others as markers over it.
 _RESULT_STYLE = (
@@ -41,6 +47,7 @@ def plot_solutions(
     exact: bool | ClosedForm | None = True,
     title: str | None = None,
     problem: Problem | None = None,
+    view: str = "auto",
 ):
     """States, controls and nodal costates of one or more results over time.
 
@@ -67,14 +74,27 @@ def plot_solutions(
     problem : Problem, optional
         The problem solved: its state and control names label the axes, and its
         closed form is the one `exact=True` draws.  Nothing is looked up by name.
+    view : {"auto", "lines", "maps"}
+        ``lines``: one panel per state, control and costate.  ``maps``: space–time maps
+        of the first result's x, u and λ over (t, component index), a row of maps of
+        |first − second| for two results on one grid, and profiles of every result
+        at t = T/4, T/2, 3T/4, T (the closed form dotted): the view of a discretised PDE.
+        ``auto``: maps for more than `MAX_LINES` states, lines otherwise.
     """
     _check_results(results, problem)
     if title is not None and not isinstance(title, str):
         raise InputError(f"`title` must be a string or None, got {title!r}")
+    if view not in VIEWS:
+        raise InputError(f"`view` must be one of {', '.join(VIEWS)}, got {view!r}")
     first = results[0]
     nx, nu = first.x.shape[1], first.u.shape[1]
     closed = _closed_form(exact, problem)
     same_grid = len(results) == 2 and _same_grid(*results)
+    xs, us = _names(problem, nx, nu)
+    runs = ", ".join(dict.fromkeys(f"{r.method} {r.scheme.name}" for r in results))
+    title = title or f"{first.model}: {runs}; α = {first.alpha:g}, Δt = {first.dt:g}"
+    if view == "maps" or (view == "auto" and nx > MAX_LINES):
+        return plot_maps(results, (xs, us), closed, _closed_values, same_grid, title)
     rows = nx + nu + nx + (1 if same_grid else 0)
     fig, axes = plt.subplots(rows, 1, figsize=(7, 1.9 * rows + 0.6), sharex=True, squeeze=False)
     axes = axes[:, 0]
@@ -100,10 +120,6 @@ def plot_solutions(
         for i in range(nx):
             axes[nx + nu + i].plot(tt, ex["lam"][:, i], "k:", lw=1.2, label="closed form")
     _mark_bounds(axes[nx : nx + nu], first)
-    if problem is not None and problem.nx == nx and problem.nu == nu:
-        xs, us = list(problem.state_names), list(problem.control_names)
-    else:
-        xs, us = [f"x[{i}]" for i in range(nx)], [f"u[{j}]" for j in range(nu)]
     names = xs + us + [f"λ[{n}]" for n in xs]
     for ax, name in zip(axes, names):
         ax.set_ylabel(name)
@@ -112,11 +128,17 @@ def plot_solutions(
         _difference_panel(axes[-1], *results)
     axes[0].legend(fontsize=8, loc="best")
     axes[-1].set_xlabel("t")
-    runs = ", ".join(dict.fromkeys(f"{r.method} {r.scheme.name}" for r in results))
-    fig.suptitle(title or f"{first.model}: {runs}; α = {first.alpha:g}, Δt = {first.dt:g}")
+    fig.suptitle(title)
     height = fig.get_figheight()
     fig.tight_layout(rect=(0, 0, 1, 1 - 0.3 / height))  # room for the title above the first panel
     return fig
+
+
+def _names(problem: Problem | None, nx: int, nu: int) -> tuple[list[str], list[str]]:
+    """The state and control names of `problem` when it fits the shape, else ``x[i]``, ``u[j]``."""
+    if problem is not None and problem.nx == nx and problem.nu == nu:
+        return list(problem.state_names), list(problem.control_names)
+    return [f"x[{i}]" for i in range(nx)], [f"u[{j}]" for j in range(nu)]
 
 
 def _mark_bounds(axes, r: Result) -> None:

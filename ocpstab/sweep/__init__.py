@@ -37,9 +37,9 @@ from ._spec import MAX_AXIS as MAX_AXIS
 from ._spec import MAX_POINTS as MAX_POINTS
 from ._spec import METHODS as METHODS
 from ._spec import Grid as Grid
-from ._spec import Sweep as Sweep
 from ._spec import SweepSpec as SweepSpec
 from ._spec import parse_range as parse_range
+from ._sweep import Sweep as Sweep
 
 __all__ = [
     "FIELDS",

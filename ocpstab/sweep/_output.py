@@ -7,6 +7,7 @@ import io
 import json
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -16,7 +17,7 @@ from ..errors import InputError
 from ..methods import method_for
 from ..problem import Problem
 from ..stability import theoretical_onset
-from ._spec import FIELDS, Sweep, SweepSpec, scheme_of
+from ._spec import FIELDS, SweepSpec, scheme_of
 
 __all__ = ["OUTPUTS", "records_equal", "theory_curves", "to_csv", "write_outputs"]
 
@@ -65,7 +66,7 @@ def theory_curves(
     return curves
 
 
-def with_theory(sweep: Sweep, problem: Problem) -> Sweep:
+def with_theory(sweep: Any, problem: Problem) -> Any:
     """The sweep with its theory curves (linear-quadratic models); a failure is a note, not an error."""
     if not problem.is_linear_quadratic:
         return sweep
@@ -74,11 +75,11 @@ def with_theory(sweep: Sweep, problem: Problem) -> Sweep:
         curves = theory_curves(sweep.spec, problem, missing=missing)
     except Exception as exc:  # theory is an overlay; the table stands without it
         note = f"theory curves unavailable: {type(exc).__name__}: {exc}"
-        return Sweep(sweep.spec, sweep.records, (*sweep.notes, note), sweep.seconds, sweep.folder, ())
-    return Sweep(sweep.spec, sweep.records, (*sweep.notes, *missing), sweep.seconds, sweep.folder, tuple(curves))
+        return replace(sweep, notes=(*sweep.notes, note), theory=())
+    return replace(sweep, notes=(*sweep.notes, *missing), theory=tuple(curves))
 
 
-def write_outputs(sweep: Sweep) -> None:
+def write_outputs(sweep: Any) -> None:
     """phase.csv and phase.json in the sweep's folder, each written atomically."""
     folder = sweep.folder
     assert folder is not None

@@ -24,7 +24,6 @@ from ._spec import (
     METHODS,
     Column,
     Grid,
-    Sweep,
     SweepSpec,
     parse_range,
     plan_columns,
@@ -33,6 +32,7 @@ from ._spec import (
     scheme_entry,
 )
 from ._store import Appender, ResumeState, check_resume_path, read_resume
+from ._sweep import Sweep
 
 __all__ = ["run_sweep"]
 
@@ -155,7 +155,8 @@ def run_sweep(
         Overwrite phase.csv, phase.json and phase.png of an earlier run in `out` that left no
         phase.jsonl (a resume file is never overwritten: resume it, or remove it).
     progress : bool
-        Show a tqdm progress bar on standard error.
+        Show a tqdm progress bar: the notebook widget in a notebook (``tqdm.auto``), else the
+        text bar on standard error.
     on_record : callable, optional
         Called with each new record as it is written (used by tests to interrupt).
     factory : callable, optional
@@ -321,7 +322,7 @@ def _run(
             if files is not None:
                 appender = Appender.prepare(files.folder / RESUME_FILE, files.fd, state, spec)
             if hooks.progress:
-                from tqdm import tqdm
+                from tqdm.auto import tqdm  # the notebook widget in a notebook, the text bar on a terminal
 
                 bar = tqdm(total=total, initial=len(done), unit="pt", desc="sweep", dynamic_ncols=True)
             for batch in ex.run(todo) if ex is not None else ():

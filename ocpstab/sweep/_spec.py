@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,7 +20,6 @@ __all__ = [
     "METHODS",
     "Column",
     "Grid",
-    "Sweep",
     "SweepSpec",
     "parse_range",
     "plan_columns",
@@ -156,34 +154,6 @@ class SweepSpec:
             "dts": list(self.grid.dts),
             "overrides": dict(sorted(self.overrides.items())),
         }
-
-
-@dataclass(frozen=True)
-class Sweep:
-    """A finished (or resumed and finished) sweep.
-
-    Attributes
-    ----------
-    spec : SweepSpec
-    records : tuple of dict
-        One per point, with the keys `FIELDS`, sorted by method, τ, N, α.
-    notes : tuple of str
-        Δt roundings, repeated arguments, a dropped torn line and the like.
-    seconds : float
-        Wall time of this run (not of the points resumed from the file).
-    folder : Path or None
-        The output folder, if any.
-    theory : tuple of dict
-        Theoretical onset curves α(Δt) per method and τ (linear-quadratic models, with
-        an output folder); empty otherwise.
-    """
-
-    spec: SweepSpec
-    records: tuple[dict[str, Any], ...]
-    notes: tuple[str, ...]
-    seconds: float
-    folder: Path | None
-    theory: tuple[dict[str, Any], ...] = ()
 
 
 @dataclass(frozen=True)
