@@ -32,6 +32,7 @@ __all__ = [
     "VALUE_DIGITS",
     "Summarised",
     "fmt_complex",
+    "fmt_count",
     "fmt_error",
     "fmt_flag",
     "fmt_seconds",
@@ -78,6 +79,15 @@ def fmt_error(x: Any) -> str:
 def fmt_seconds(x: Any) -> str:
     """A duration with 3 significant digits and its unit: ``0.00123 s``."""
     return f"{_number(x, ERROR_DIGITS)} s"
+
+
+def fmt_count(n: Any, singular: str, plural: str | None = None) -> str:
+    """A count with its noun in the right number: ``1 iteration``, ``3 iterations``, ``0 points``;
+    None reads ``no count of iterations`` (a solver that does not report it)."""
+    many = plural or singular + "s"
+    if n is None:
+        return f"no count of {many}"
+    return f"{int(n)} {singular if int(n) == 1 else many}"
 
 
 def fmt_complex(z: Any) -> str:

@@ -3,11 +3,12 @@
 Every command lives in `ocpstab.commands`.  Bad input (and a computation that cannot
 be made in floating point at the given numbers) ends with one line on standard error
 and exit status 2, never a traceback, and writes nothing; a usage error reads
-``ocpstab COMMAND: error: ...`` with a pointer to ``--help``.  A solve that does not
-succeed still writes its output and ends with status 1.  Output that cannot be
-completed (standard output closed by its reader: a broken pipe) is one line and
-status 1.  An unexpected exception (a bug) is also one line and status 1, unless
-``OCPSTAB_TRACEBACK=1`` is set.
+``ocpstab COMMAND: error: ...`` with a pointer to ``--help`` (and, for a mistyped command,
+choice or option, "did you mean ...?").  Bare ``ocpstab`` prints the help when standard
+output is a terminal (status 2).  A solve that does not succeed still writes its output and
+ends with status 1.  When standard output is closed by its reader (a broken pipe, as in
+``ocpstab models | head -2``) the command ends quietly with status 0.  An unexpected
+exception (a bug) is one line and status 1, unless ``OCPSTAB_TRACEBACK=1`` is set.
 
 Every command has ``-q``/``--quiet`` (added here to each command's parser): nothing but errors
 is printed (what the command writes to standard output and standard error is discarded, and
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import difflib
 import io
 import os
 import re
@@ -44,7 +46,13 @@ class UsageError(InputError):
 
 class HelpFormatter(argparse.HelpFormatter):
     """States every option's default in its help: ``(required)``, ``(default: off)`` for a flag, or
-    ``(default: VALUE)``, unless the help already says it (an option whose default is None must)."""
+    ``(default: VALUE)``, unless the help already says it (an option whose default is None must).
+    An epilog of examples (`ocpstab.commands._examples`) keeps its lines as written."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        if text.startswith(EXAMPLES_HEADING):
+            return "".join(indent + line for line in text.splitlines(keepends=True))
+        return super()._fill_text(text, width, indent)
 
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
@@ -74,11 +82,25 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # type: ignore[override]
         # an option with a short alias is named by its long name: "argument --json", not "argument -o/--json"
-        raise UsageError(self.prog, _SHORT_ALIAS.sub(r"argument \1", message))
+        message = _SHORT_ALIAS.sub(r"argument \1", message)
+        choice = _INVALID_CHOICE.search(message)
+        if choice:
+            message += did_you_mean(choice.group(1), re.findall(r"'([^']*)'", choice.group(2)))
+        raise UsageError(self.prog, message)
 
 
 #: "argument -o/--json" in argparse's messages.
 _SHORT_ALIAS = re.compile(r"argument -\w/(--[\w-]+)")
+#: argparse's message for a value outside an argument's choices (a command name among them).
+_INVALID_CHOICE = re.compile(r"invalid choice: '([^']*)' \(choose from (.*)\)")
+#: The first line of an epilog of examples.
+EXAMPLES_HEADING = "examples:"
+
+
+def did_you_mean(word: str, choices: Sequence[str]) -> str:
+    """``"; did you mean 'solve'?"`` for the choice closest to `word` (difflib), or "" when none is close."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
 
 
 QUIET_HELP = (
@@ -102,6 +124,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for module in COMMANDS:
         module.register(sub)
+    from .commands._examples import EXAMPLES, epilog
+
+    for name, command in sub.choices.items():
+        if name in EXAMPLES:
+            command.epilog = epilog(name)
     for command in sub.choices.values():
         taken = command._option_string_actions
         if "--quiet" not in taken:
@@ -113,10 +140,22 @@ def build_parser() -> argparse.ArgumentParser:
 def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
+    command = getattr(args, "command", None)
     if extra:
-        prog = f"{parser.prog} {args.command}" if getattr(args, "command", None) else parser.prog
-        raise UsageError(prog, f"unrecognized arguments: {' '.join(extra)}")
+        prog = f"{parser.prog} {command}" if command else parser.prog
+        options = _subparser(parser, command)._option_string_actions if command else parser._option_string_actions
+        unknown = next((e.split("=", 1)[0] for e in extra if e.startswith("--")), None)
+        hint = did_you_mean(unknown, [o for o in options if o.startswith("--")]) if unknown else ""
+        raise UsageError(prog, f"unrecognized arguments: {' '.join(extra)}{hint}")
+    if command == "completion":
+        args.parser = parser  # the script describes the whole command line
     return args
+
+
+def _subparser(parser: argparse.ArgumentParser, command: str) -> argparse.ArgumentParser:
+    """The parser of sub-command `command`."""
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices[command]
 
 
 class _Discard(io.TextIOBase):
@@ -148,6 +187,9 @@ def _run(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     args: argparse.Namespace | None = None
+    if not (sys.argv[1:] if argv is None else list(argv)) and _isatty(sys.stdout):
+        build_parser().print_help()  # bare `ocpstab` on a terminal: the help (elsewhere the one usage line)
+        return 2
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("default")
         try:
@@ -164,9 +206,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _error(f"ocpstab: error: {_message(exc)}", 1)
         except KeyboardInterrupt:
             return _error("ocpstab: interrupted", 130)
-        except BrokenPipeError:
+        except BrokenPipeError:  # the reader has gone (`ocpstab models | head -2`): end quietly, as `cat` does
             _silence_stdout()
-            return _error("ocpstab: error: standard output was closed before all output was written (broken pipe)", 1)
+            return 0
         except ArithmeticError as exc:  # overflow, division by zero: bad input when an input is extreme
             from .commands._common import extreme_input
 
@@ -190,6 +232,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             seen.add(line)
             _error(line, 0)
     return status
+
+
+def _isatty(stream) -> bool:
+    isatty = getattr(stream, "isatty", None)
+    try:
+        return bool(isatty and isatty())
+    except ValueError:  # a closed stream
+        return False
 
 
 def _internal(exc: Exception) -> int:

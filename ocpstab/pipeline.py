@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from ._format import fmt_count
 from ._step import model_parameters, parameter_vector, step_for
 from .closed_form import closed_form_comparison
 from .errors import InputError
@@ -229,8 +230,9 @@ def check_memory(problem: Problem, method: Method, N: int, scheme: Scheme | RKSc
     if other_estimate is not None and other_estimate <= cap:
         advice += f", or the {other.name} method (estimated {_gb(other_estimate)})"
     raise InputError(
-        f"the {method.name} solve of model '{problem.name}' at N = {N} steps ({problem.nx} states, "
-        f"{problem.nu} controls) is estimated to need {_gb(estimate)} of memory, above the cap of {_gb(cap)}: "
+        f"the {method.name} solve of model '{problem.name}' at N = {N} steps ({fmt_count(problem.nx, 'state')}, "
+        f"{fmt_count(problem.nu, 'control')}) is estimated to need {_gb(estimate)} of memory, above the cap of "
+        f"{_gb(cap)}: "
         f"{advice}; or raise the cap with the environment variable OCPSTAB_MEMORY_CAP (for example "
         f"OCPSTAB_MEMORY_CAP=16G, or none), if the machine has the memory"
     )

@@ -349,14 +349,15 @@ def _closed_stdout_run(*argv: str) -> subprocess.CompletedProcess:
     [[*SOLVE, "--json", "-"], SOLVE, ["models"]],
     ids=["json to stdout", "summary line", "models listing"],
 )
-def test_broken_pipe_is_status_1_and_one_line(argv):
+def test_broken_pipe_ends_quietly(argv):
+    """A reader that has gone (``| head``): status 0 and nothing on standard error, as `cat` does."""
     proc = _closed_stdout_run(*argv)
-    assert proc.returncode == 1, proc.stderr
-    assert proc.stderr == "ocpstab: error: standard output was closed before all output was written (broken pipe)\n"
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
 
 
-def test_reader_that_stops_early_is_noticed(tmp_path):
-    """``ocpstab solve ... --json - | head -c 10``: 2.3 MB cannot all fit in the pipe, so the loss shows."""
+def test_reader_that_stops_early_ends_quietly(tmp_path):
+    """``ocpstab solve ... --json - | head -c 10``: 2.3 MB cannot all fit in the pipe; the reader had what it wanted."""
     with subprocess.Popen(
         [sys.executable, "-m", "ocpstab", *SOLVE[:-1], "0.001", "--json", "-"],
         stdout=subprocess.PIPE,
@@ -368,6 +369,6 @@ def test_reader_that_stops_early_is_noticed(tmp_path):
         head = proc.stdout.read(10)
         proc.stdout.close()
         err = proc.stderr.read().decode()
-        assert proc.wait(timeout=120) == 1, err
+        assert proc.wait(timeout=120) == 0, err
     assert head == b'{\n "model"'
-    assert err == "ocpstab: error: standard output was closed before all output was written (broken pipe)\n"
+    assert err == ""

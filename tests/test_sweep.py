@@ -210,6 +210,8 @@ def _imports(path: Path) -> set[str]:
 def test_the_sweep_looks_up_no_model_and_draws_nothing():
     for path in SWEEP_DIR.glob("*.py"):
         for name in _imports(path):
+            if (path.name, name) == ("_views.py", "...plots"):
+                continue  # Sweep.plot imports the plots when called, as Result.plot does (checked below: not on import)
             assert "models" not in name and "matplotlib" not in name and "plots" not in name, (path.name, name)
     code = (
         "import sys; import ocpstab.sweep as s; from ocpstab.problem import Problem; "

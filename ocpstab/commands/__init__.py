@@ -6,7 +6,7 @@ Each module has ``register(subparsers)``, which adds its parser and sets
 
 from __future__ import annotations
 
-from . import compare, models, onset, phase, reproduce, solve, stability
+from . import compare, completion, models, onset, phase, reproduce, solve, stability
 
 #: The registered command modules, in the order ``ocpstab --help`` lists them.
-COMMANDS = [solve, compare, stability, onset, phase, models, reproduce]
+COMMANDS = [solve, compare, stability, onset, phase, models, reproduce, completion]

@@ -7,6 +7,7 @@ import functools
 import sys
 from collections.abc import Callable
 
+from .._format import fmt_count
 from ..errors import InputError
 from ..scheme import RK_SCHEME_NAMES, as_tau_scheme
 from ..sweep._spec import names_a_tableau, scheme_entry
@@ -138,12 +139,11 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         factory=functools.partial(load_model, problem.source or args.model),
         plot=_figure_writer(problem.name),
+        on_note=lambda note: print(f"note: {note}", file=sys.stderr, flush=True),  # before the bar, as they come
     )
-    for note in sweep.notes:
-        print(f"note: {note}", file=sys.stderr)
     failed = sum(1 for r in sweep.records if r["observed_class"] == "failed")
     print(
-        f"{len(sweep.records)} points in {sweep.seconds:.1f} s ({failed} failed); "
+        f"{fmt_count(len(sweep.records), 'point')} in {sweep.seconds:.1f} s ({failed} failed); "
         f"wrote {sweep.folder}/phase.csv, phase.json, phase.png"
     )
     return 0

@@ -6,7 +6,7 @@ import argparse
 from collections.abc import Mapping
 from typing import Any
 
-from .._format import fmt_error, fmt_seconds, fmt_value
+from .._format import fmt_count, fmt_error, fmt_seconds, fmt_value
 from ..errors import InputError
 from ..problem import Problem
 from ..result import Result
@@ -97,7 +97,7 @@ def result_line(result: Result) -> str:
     line = (
         f"{result.model} {result.method} {result.scheme.name} alpha={fmt_value(result.alpha)} "
         f"dt={fmt_value(result.dt)}: {result.status.value}, cost {fmt_value(result.cost)}, "
-        f"residual {fmt_error(result.residual)}, {fmt_value(result.iterations)} iterations, "
+        f"residual {fmt_error(result.residual)}, {fmt_count(result.iterations, 'iteration')}, "
         f"{fmt_seconds(result.solve_s)}"
     )
     return line if result.success else f"{line}; {result.message}"

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import difflib
 import importlib.util
 import inspect
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -91,7 +92,8 @@ def load_model(spec: str | Problem) -> Problem:
         return _builtin(head, _parse_options(head, rest) if sep else {})
     if ":" in spec or spec.endswith(".py"):
         return _from_file(spec)
-    raise ModelError(f"unknown model {spec!r}; built-in models: {', '.join(MODELS)}, or give {_FORM}")
+    raise ModelError(f"unknown model {spec!r}; built-in models: {', '.join(MODELS)}, or give {_FORM}"
+                     f"{_did_you_mean(head, MODELS)}")  # fmt: skip
 
 
 def loaded_problem(name: str) -> Problem | None:
@@ -114,6 +116,12 @@ def loaded_problem(name: str) -> Problem | None:
     return next(iter(found.values())) if len(found) == 1 else None
 
 
+def _did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """``"; did you mean 'jellyfish'?"`` for the name closest to `word` (difflib), or ""."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
 def model_options(name: str) -> dict[str, Any]:
     """The options of the built-in model `name` and their defaults (its factory's keyword arguments).
 
@@ -123,7 +131,7 @@ def model_options(name: str) -> dict[str, Any]:
         For a name that is not a built-in model.
     """
     if name not in MODELS:
-        raise ModelError(f"unknown model {name!r}; built-in models: {', '.join(MODELS)}")
+        raise ModelError(f"unknown model {name!r}; built-in models: {', '.join(MODELS)}{_did_you_mean(name, MODELS)}")
     return {
         p.name: p.default
         for p in inspect.signature(MODELS[name]).parameters.values()
@@ -144,7 +152,10 @@ def _parse_options(name: str, text: str) -> dict[str, Any]:
         if not eq or not key or not value:
             raise ModelError(f"option {item.strip()!r} of model {name!r} must be KEY=VALUE ({_OPTIONS_FORM})")
         if key not in declared:
-            raise ModelError(f"unknown option `{key}` of model {name!r}; its options: {', '.join(declared)}")
+            raise ModelError(
+                f"unknown option `{key}` of model {name!r}; its options: {', '.join(declared)}"
+                f"{_did_you_mean(key, declared)}"
+            )
         if key in out:
             raise ModelError(f"option `{key}` of model {name!r} is given twice")
         out[key] = _convert(name, key, value, declared[key])

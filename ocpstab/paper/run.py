@@ -16,7 +16,10 @@ from .output import Staging
 from .plan import FULL, QUICK
 from .report import report
 
-__all__ = ["STEMS", "reproduce"]
+__all__ = ["STAGES", "STEMS", "reproduce"]
+
+#: The number of stages of a run (each reported to `reproduce`'s `started` and `progress`).
+STAGES = 10
 
 Progress = Callable[[str], None]
 
@@ -44,6 +47,7 @@ def reproduce(
     jobs: int | None = None,
     bars: bool = False,
     quick: bool = False,
+    started: Callable[[str, int, int], None] | None = None,
 ) -> Path:
     """Regenerate the paper's figures, data and REPORT.md into `out`.
 
@@ -65,6 +69,9 @@ def reproduce(
     quick : bool
         The same stages and files on coarse grids ([QUICK][ocpstab.paper.plan.QUICK]),
         in a few seconds: for tests and the documentation's figures.
+    started : callable, optional
+        Called as ``started(name, k, n)`` when stage `k` of `n` (from 1) begins, before its work
+        (the command line shows it on an overall bar).
 
     Returns
     -------
@@ -77,6 +84,8 @@ def reproduce(
         When `out` cannot be created or written.
     """
     _check_arguments(out, progress, jobs, bars, quick)
+    if started is not None and not callable(started):
+        raise InputError(f"`started` must be a function (name, k, n), or None, got {started!r}")
     plan = QUICK if quick else FULL
     say = progress or (lambda text: None)
     staging = Staging.create(out, STEMS)
@@ -88,6 +97,8 @@ def reproduce(
     stages: dict[str, float] = {}
 
     def stage(name: str, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+        if started is not None:
+            started(name, len(stages) + 1, STAGES)
         t0 = time.perf_counter()
         value = fn(*args, **kwargs)
         stages[name] = time.perf_counter() - t0

@@ -123,6 +123,7 @@ def run_sweep(
     on_record: Callable[[dict[str, Any]], None] | None = None,
     factory: ProblemFactory | None = None,
     plot: Callable[[Sweep], None] | None = None,
+    on_note: Callable[[str], None] | None = None,
 ) -> Sweep:
     """Run (or resume) a sweep over a log-spaced (α, Δt) grid.
 
@@ -166,6 +167,10 @@ def run_sweep(
     plot : callable, optional
         Called as ``plot(sweep)`` once phase.csv and phase.json are written, with the
         folder still locked (the command line draws phase.png there).
+    on_note : callable, optional
+        Called with each note (`Sweep.notes`) as soon as it is known: those of the grid, the
+        folder and the resume file before the first point is solved (before the progress bar),
+        the rest at the end.
 
     Returns
     -------
@@ -187,6 +192,8 @@ def run_sweep(
         raise InputError(f"`plot` must be a function of the finished sweep, got {plot!r}")
     if on_record is not None and not callable(on_record):
         raise InputError(f"`on_record` must be a function of one record, got {on_record!r}")
+    if on_note is not None and not callable(on_note):
+        raise InputError(f"`on_note` must be a function of one line of text, got {on_note!r}")
     for name, flag in (("resume", resume), ("force", force), ("progress", progress)):
         if not isinstance(flag, (bool, np.bool_)):
             raise InputError(f"`{name}` must be True or False, got {flag!r}")
@@ -196,7 +203,7 @@ def run_sweep(
     columns, more = plan_columns(spec, problem)
     notes += more
     where = _Where(jobs, scheduler, parsed, factory)
-    hooks = _Hooks(progress, on_record, plot)
+    hooks = _Hooks(progress, on_record, plot, on_note)
     if out is None:
         if resume:
             raise InputError(f"`resume` (--resume) needs an output folder, {OUT}")
@@ -242,6 +249,12 @@ class _Hooks:
     progress: bool
     on_record: Callable[[dict[str, Any]], None] | None
     plot: Callable[[Sweep], None] | None
+    on_note: Callable[[str], None] | None = None
+
+    def notes(self, notes: Sequence[str]) -> None:
+        for note in notes:
+            if self.on_note is not None:
+                self.on_note(note)
 
 
 def _prepare_folder(
@@ -304,6 +317,8 @@ def _run(
     if where.jobs is not None and where.jobs > workers and where.scheduler is None and todo:
         notes.append(f"jobs = {where.jobs} capped at {workers} (columns of work: {len(todo)}, CPUs: {os.cpu_count()})")
 
+    hooks.notes(notes)  # before the bar and the work
+    told = len(notes)
     start = time.perf_counter()
     records = list(done)
     total = sum(len(c.alphas) for c in columns)
@@ -345,6 +360,7 @@ def _run(
     sweep = Sweep(spec, tuple(records), tuple(notes), time.perf_counter() - start, folder)
     if folder is not None or hooks.plot is not None:
         sweep = with_theory(sweep, problem)
+    hooks.notes(sweep.notes[told:])
     if folder is not None:
         write_outputs(sweep)
     if hooks.plot is not None:
