@@ -110,7 +110,8 @@ def test_solve_line_shows_the_json_numbers_in_the_one_format(capsys):
     assert status == 0 and err == "" and out.count("\n") == 1
     expected = (
         f"jellyfish indirect MP alpha=0.01 dt=0.1: success, cost {fmt_value(data['cost'])}, "
-        f"residual {fmt_error(data['residual'])}, {data['iterations']} iteration{'' if data['iterations'] == 1 else 's'}, "
+        f"residual {fmt_error(data['residual'])}, {data['iterations']} "
+        f"iteration{'' if data['iterations'] == 1 else 's'}, "
     )
     assert out.startswith(expected), out
     assert re.fullmatch(r"\d(\.\d+)?(e-\d+)? s", out[len(expected) :].strip()), out
