@@ -140,8 +140,7 @@ def phase(path: Path) -> None:
                 {"method": method, "tau": tau, "dt": dts.tolist(), "alpha": [onset(tau, float(d)) for d in dts]}
             )
     fig = plot_phase(sweep.records, curves, title="jellyfish, T = 10: observed class and theoretical onset")
-    fig.set_size_inches(9.6, 8.0)
-    _legend_below(fig, ncol=3)
+    fig.set_size_inches(9.6, 8.0)  # plot_phase keeps its legend below the panels at any size
     _save(fig, path)
 
 

@@ -65,7 +65,7 @@ def ringing_figure(kept: Mapping[str, Any], ringing: Sequence[Mapping[str, Any]]
     c_mp, c_ex = mp.x @ S, exact["x"] @ S
     gdt = np.asarray(small["gamma_dt"])
     for n, (k, color) in enumerate(zip(picks, ("tab:orange", "tab:brown", "tab:red"))):
-        scale = float(np.max(np.abs(c_ex[:, k])))
+        scale = float(c_ex[np.argmax(np.abs(c_ex[:, k])), k])  # signed: each steady value at +1, under its label
         shift = 2.2 * n
         mu = (gdt[k] - 2) / (gdt[k] + 2)
         ax_m.plot(fine, c_ex[:, k] / scale + shift, color="0.55", lw=2.0)
@@ -77,7 +77,7 @@ def ringing_figure(kept: Mapping[str, Any], ringing: Sequence[Mapping[str, Any]]
             fontsize=8,
             bbox={"fc": "white", "ec": "none", "alpha": 0.85},
         )
-    ax_m.set_title("(b) MP: three modes' c_k(t), scaled and offset (grey: closed form)")
+    ax_m.set_title("(b) MP: three modes' c_k(t) / steady value, offset (grey: closed form)")
     ax_m.set_xlabel("t")
     ax_m.set_yticks([])
     ax_m.set_ylim(-0.4, 2.2 * len(picks) + 0.2)
@@ -175,6 +175,23 @@ def _count_modes(panel: tuple[str, str], alphas: np.ndarray, dts: np.ndarray, nx
     return np.sum(g[None, :, :] * dts[:, None, None] > limit, axis=2)
 
 
+#: The tick values of an integer axis drawn on a log scale (nx): 1, 2, 5 × 10^k.
+_NICE = tuple(m * 10**k for k in range(5) for m in (1, 2, 5))
+
+
+def _integer_log_axis(axis, lo: float, hi: float) -> None:
+    """Ticks of a log-scaled integer axis at the 1, 2, 5 × 10^k inside (lo, hi), labelled as integers, no minor labels.
+
+    Matplotlib's own log ticks label the minor ticks of a short range as ``3×10⁰``, ``4×10⁰``, which collide.
+    """
+    import matplotlib.ticker
+
+    ticks = [v for v in _NICE if lo <= v <= hi] or [round(lo), round(hi)]
+    axis.set_major_locator(matplotlib.ticker.FixedLocator(ticks))
+    axis.set_major_formatter(matplotlib.ticker.FixedFormatter([str(int(v)) for v in ticks]))
+    axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+
+
 def phase_figure(phase: Mapping[str, Any], bound: Sequence[Mapping[str, Any]], bound_alpha: float):
     """Top row: (α, Δt) at one nx over the per-mode theory; bottom row: (nx, Δt) at `bound_alpha`."""
     import matplotlib.ticker
@@ -218,6 +235,7 @@ def phase_figure(phase: Mapping[str, Any], bound: Sequence[Mapping[str, Any]], b
         ax.set_yscale("log")
         ax.set_xlim(n_all[0] * 1.2, n_all[-1])
         ax.set_ylim(0.2 * min(p["dt"] for p in bound), 4 * max(p["dt"] for p in bound))
+        _integer_log_axis(ax.xaxis, n_all[0] * 1.2, n_all[-1])
         ax.set_xlabel("nx")
         ax.set_title(f"{panel[0]} {panel[1]}: α = {bound_alpha:g}, T = {steps} · 2/γ_nx", fontsize=10)
     axes[1, 0].set_ylabel("Δt")

@@ -8,6 +8,7 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.layout_engine
 import matplotlib.lines
 import matplotlib.patches
 import matplotlib.pyplot as plt
@@ -25,6 +26,7 @@ from ._files import check_figure_output as check_figure_output
 from ._files import figure_formats as figure_formats
 from ._files import render_figure as render_figure
 from ._files import save_figure as save_figure
+from ._inset import last_steps_inset, legend_loc
 from ._maps import plot_maps
 
 #: The most states `plot_solutions` draws as one panel each (``view="auto"``); more get space–time maps.
@@ -48,6 +50,7 @@ def plot_solutions(
     title: str | None = None,
     problem: Problem | None = None,
     view: str = "auto",
+    inset: bool | None = None,
 ):
     """States, controls and nodal costates of one or more results over time.
 
@@ -80,6 +83,10 @@ def plot_solutions(
         |first − second| for two results on one grid, and profiles of every result
         at t = T/4, T/2, 3T/4, T (the closed form dotted): the view of a discretised PDE.
         ``auto``: maps for more than `MAX_LINES` states, lines otherwise.
+    inset : bool, optional
+        Lines view: an inset on each panel showing the last steps (max(8, 8 % of N) of them),
+        where a scheme's zig-zag near t = T lives, placed where the panel is emptiest.
+        Default: for two or more results (a comparison).
     """
     _check_results(results, problem)
     if title is not None and not isinstance(title, str):
@@ -120,13 +127,20 @@ def plot_solutions(
         for i in range(nx):
             axes[nx + nu + i].plot(tt, ex["lam"][:, i], "k:", lw=1.2, label="closed form")
     _mark_bounds(axes[nx : nx + nu], first)
+    if inset is None:
+        inset = len(results) > 1
+    elif not isinstance(inset, (bool, np.bool_)):
+        raise InputError(f"`inset` must be True, False or None, got {inset!r}")
+    if inset:
+        for ax in axes[: nx + nu + nx]:
+            last_steps_inset(ax, first.t, first.dt)
     names = xs + us + [f"λ[{n}]" for n in xs]
     for ax, name in zip(axes, names):
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
     if same_grid:
         _difference_panel(axes[-1], *results)
-    axes[0].legend(fontsize=8, loc="best")
+    axes[0].legend(fontsize=8, loc=legend_loc(axes[0]))
     axes[-1].set_xlabel("t")
     fig.suptitle(title)
     height = fig.get_figheight()
@@ -305,9 +319,22 @@ def plot_phase(records, curves=(), *, title: str | None = None):
         [handles[k] for k in labels], labels, loc="lower center", ncol=min(len(labels), 4), fontsize=8, frameon=False
     )
     legend_rows = (len(labels) + 3) // 4
-    height = fig.get_figheight()
-    fig.tight_layout(rect=(0, (0.15 + 0.22 * legend_rows) / height, 1, 1))
+    # the layout is the figure's engine, redone at every draw: a caller that resizes the figure, or lays
+    # it out once more, still gets the room below the panels for the legend (never over the α labels)
+    fig.set_layout_engine(_LegendRoom(0.15 + 0.22 * legend_rows))
     return fig
+
+
+class _LegendRoom(matplotlib.layout_engine.TightLayoutEngine):
+    """Tight layout above a band of fixed height (inches) at the bottom of the figure, kept at every draw."""
+
+    def __init__(self, inches: float) -> None:
+        super().__init__()
+        self.inches = inches
+
+    def execute(self, fig) -> None:
+        self.set(rect=(0, min(0.5, self.inches / fig.get_figheight()), 1, 1))
+        super().execute(fig)
 
 
 def _shade_oscillatory(ax, alpha: np.ndarray, dts: np.ndarray):
