@@ -261,3 +261,24 @@ def test_sweep_progress_uses_tqdm_auto(monkeypatch):
     monkeypatch.setattr(tqdm.auto, "tqdm", Bar)
     run_sweep(load_model("jellyfish"), alpha=(1e-2, 1e-1, 2), dt=(0.1, 0.2, 2), jobs=1, progress=True)
     assert made and made[0]["total"] == 4 and made[-1] == "closed"
+
+
+# ---------------------------------------------------------------------- the documented examples
+@pytest.mark.parametrize(
+    ("page", "heading"),
+    [
+        ("guide/comparison.md", "Comparing results and saving comparisons"),
+        ("guide/sweeps.md", "Looking at a sweep"),
+        ("models/heat.md", "Figures of a solution"),
+    ],
+)
+def test_the_documented_views_run_and_print_what_the_page_shows(tmp_path, monkeypatch, capsys, page, heading):
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / page).read_text(encoding="utf-8")
+    section = text.split(f"\n## {heading}\n", 1)[1].split("\n## ", 1)[0]
+    (code, shown), *_ = re.findall(r"```python\n(.*?)```\n\n```text\n(.*?)```", section, flags=re.S)
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, f"{page}: {heading}", "exec"), {"__name__": "__doc_block__"})
+    assert capsys.readouterr().out == shown
