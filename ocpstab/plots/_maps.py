@@ -6,6 +6,7 @@ from collections.abc import Callable, Sequence
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from ..result import Result
 
@@ -57,7 +58,7 @@ def plot_maps(
     height = 3.4 * (map_rows + 1) + 0.6
     fig, axes = plt.subplots(map_rows + 1, 3, figsize=(13, height), squeeze=False)
     # a fixed layout: a layout engine measures every label, several times the cost of drawing the figure
-    fig.subplots_adjust(left=0.06, right=0.97, bottom=0.5 / height, top=1 - 0.55 / height, wspace=0.32, hspace=0.4)
+    fig.subplots_adjust(left=0.06, right=0.95, bottom=0.5 / height, top=1 - 0.55 / height, wspace=0.32, hspace=0.4)
     for col, (key, times, width, labels) in enumerate(panels):
         label = "λ" if key == "lam" else key
         values = np.asarray(getattr(first, key), dtype=float)
@@ -82,7 +83,9 @@ def _map(fig, ax, times: np.ndarray, values: np.ndarray, title: str, labels: lis
         _edges(times), _edges(index), values.T, cmap=cmap, vmin=lo, vmax=hi if hi > lo else lo + 1, shading="flat"
     )
     mesh.set_rasterized(True)
-    fig.colorbar(mesh, ax=ax, shrink=0.9, pad=0.02)
+    bar = fig.colorbar(mesh, ax=ax, shrink=0.9, pad=0.02)
+    bar.locator = MaxNLocator(5)  # few ticks: laying out tick labels is most of the time a figure takes
+    ax.xaxis.set_major_locator(MaxNLocator(5))
     ax.set_title(title, fontsize=9)
     ax.set_xlabel("t")
     ax.set_ylabel("component")
