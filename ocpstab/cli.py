@@ -126,6 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
         module.register(sub)
     from .commands._examples import EXAMPLES, epilog
 
+    parser.epilog = epilog("ocpstab")
     for name, command in sub.choices.items():
         if name in EXAMPLES:
             command.epilog = epilog(name)

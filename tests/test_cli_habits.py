@@ -27,10 +27,10 @@ def _subparsers():
 # ---------------------------------------------------------------------- examples in --help
 def test_every_command_has_examples_in_its_help(capsys):
     commands = _subparsers()
-    assert set(commands) == set(EXAMPLES)
-    for name in commands:
+    assert {"ocpstab", *commands} == set(EXAMPLES)
+    for name in ("ocpstab", *commands):
         with pytest.raises(SystemExit) as stop:
-            main([name, "--help"])
+            main(["--help"] if name == "ocpstab" else [name, "--help"])
         assert stop.value.code == 0
         out = capsys.readouterr().out
         tail = out[out.index(HEADING) :].splitlines()
@@ -44,6 +44,11 @@ def test_every_example_parses(line):
         line = line[len('eval "$(') : -len(')"')]
     words = shlex.split(line.split(" > ")[0])
     assert words[0] == "ocpstab"
+    if "--help" in words:
+        with pytest.raises(SystemExit) as stop:
+            build_parser().parse_args(words[1:])
+        assert stop.value.code == 0
+        return
     args = build_parser().parse_args(words[1:])  # a usage error would raise SystemExit
     assert args.command == words[1]
 

@@ -2,8 +2,16 @@
 
 from __future__ import annotations
 
-#: Command → example command lines (each parses with `ocpstab.cli.build_parser`; a redirection is the shell's).
+#: Command (``ocpstab`` itself first) → example lines, each parsing with `ocpstab.cli.build_parser` (a redirection
+#: is the shell's).
 EXAMPLES: dict[str, tuple[str, ...]] = {
+    "ocpstab": (
+        "ocpstab models",
+        "ocpstab solve jellyfish --tau MP --alpha 1e-2 --dt 0.1",
+        "ocpstab compare jellyfish --tau iE --alpha 1e-3 --dt 0.25",
+        "ocpstab phase jellyfish --tau MP,iE --alpha 1e-4:1e-1:20 --dt 0.01:0.5:20 --out phase-jelly",
+        "ocpstab solve --help",
+    ),
     "solve": (
         "ocpstab solve jellyfish --tau MP --alpha 1e-2 --dt 0.1",
         "ocpstab solve heat:nx=50 --method direct --tau 0.5 --alpha 1e-2 --dt 0.01 --plot heat.png",
