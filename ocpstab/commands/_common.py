@@ -142,7 +142,10 @@ def add_point_arguments(parser: argparse.ArgumentParser, *, alpha: bool = True) 
             "MODEL`) (default: the model's default)",
         )
     parser.add_argument(
-        "--dt", type=finite_float, default=None, help="time step dt > 0 dividing T (required unless --steps is given)"
+        "--dt",
+        type=finite_float,
+        default=None,
+        help="time step dt > 0 dividing T; give it or --steps (default: none, --steps)",
     )
     parser.add_argument(
         "--steps",

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import difflib
 import importlib.util
 import inspect
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,7 @@ __all__ = [
     "jellyfish_bounded",
     "jellyfish_exact",
     "load_model",
+    "loaded_problem",
     "min_time_double_integrator",
     "model_options",
     "pendulum",
@@ -97,7 +99,34 @@ def load_model(spec: str | Problem) -> Problem:
         return _builtin(head, _parse_options(head, rest) if sep else {})
     if ":" in spec or spec.endswith(".py"):
         return _from_file(spec)
-    raise ModelError(f"unknown model {spec!r}; built-in models: {', '.join(MODELS)}, or give {_FORM}")
+    raise ModelError(f"unknown model {spec!r}; built-in models: {', '.join(MODELS)}, or give {_FORM}"
+                     f"{_did_you_mean(head, MODELS)}")  # fmt: skip
+
+
+def loaded_problem(name: str) -> Problem | None:
+    """The problem whose `Problem.name` (or `Problem.source`) is `name`, found without running a user's code.
+
+    A built-in model by its name (``heat:nx=50``, as a result records it), or the one model loaded
+    from a file in this process under that name or source; None otherwise (an unknown name, a name two loaded
+    files share, a file not loaded here: a file named in a result read from JSON is never imported).
+    """
+    if not isinstance(name, str) or not name:
+        return None
+    head, sep, rest = name.partition(":")
+    if head in MODELS:
+        try:
+            problem = _builtin(head, _parse_options(head, rest) if sep else {})
+        except ModelError:
+            return None
+        return problem if problem.name == name else None
+    found = {id(p): p for key, p in _LOADED.items() if isinstance(key, tuple) and name in (p.name, p.source)}
+    return next(iter(found.values())) if len(found) == 1 else None
+
+
+def _did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """``"; did you mean 'jellyfish'?"`` for the name closest to `word` (difflib), or ""."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 def model_options(name: str) -> dict[str, Any]:
@@ -109,7 +138,7 @@ def model_options(name: str) -> dict[str, Any]:
         For a name that is not a built-in model.
     """
     if name not in MODELS:
-        raise ModelError(f"unknown model {name!r}; built-in models: {', '.join(MODELS)}")
+        raise ModelError(f"unknown model {name!r}; built-in models: {', '.join(MODELS)}{_did_you_mean(name, MODELS)}")
     return {
         p.name: p.default
         for p in inspect.signature(MODELS[name]).parameters.values()
@@ -136,7 +165,10 @@ def _parse_options(name: str, text: str) -> dict[str, Any]:
                     f"; `{key}` is a parameter of the model, not an option of its spec: give its value as "
                     f"--set {key}={value} on the command line (params={{'{key}': {value}}} in Python)"
                 )
-            raise ModelError(f"unknown option `{key}` of model {name!r}; its options: {', '.join(declared)}{hint}")
+            raise ModelError(
+                f"unknown option `{key}` of model {name!r}; its options: {', '.join(declared)}"
+                f"{hint or _did_you_mean(key, declared)}"
+            )
         if key in out:
             raise ModelError(f"option `{key}` of model {name!r} is given twice")
         out[key] = _convert(name, key, value, declared[key])

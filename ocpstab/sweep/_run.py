@@ -25,7 +25,6 @@ from ._spec import (
     METHODS,
     Column,
     Grid,
-    Sweep,
     SweepSpec,
     parse_range,
     plan_columns,
@@ -35,6 +34,7 @@ from ._spec import (
     scheme_of,
 )
 from ._store import Appender, ResumeState, check_resume_path, read_resume
+from ._sweep import Sweep
 
 __all__ = ["run_sweep"]
 
@@ -129,6 +129,7 @@ def run_sweep(
     on_record: Callable[[dict[str, Any]], None] | None = None,
     factory: ProblemFactory | None = None,
     plot: Callable[[Sweep], None] | None = None,
+    on_note: Callable[[str], None] | None = None,
 ) -> Sweep:
     """Run (or resume) a sweep over a log-spaced (α, Δt) grid.
 
@@ -161,7 +162,8 @@ def run_sweep(
         Overwrite phase.csv, phase.json and phase.png of an earlier run in `out` that left no
         phase.jsonl (a resume file is never overwritten: resume it, or remove it).
     progress : bool
-        Show a tqdm progress bar on standard error.
+        Show a tqdm progress bar: the notebook widget in a notebook (``tqdm.auto``), else the
+        text bar on standard error.
     on_record : callable, optional
         Called with each new record as it is written (used by tests to interrupt).
     factory : callable, optional
@@ -171,6 +173,10 @@ def run_sweep(
     plot : callable, optional
         Called as ``plot(sweep)`` once phase.csv and phase.json are written, with the
         folder still locked (the command line draws phase.png there).
+    on_note : callable, optional
+        Called with each note (`Sweep.notes`) as soon as it is known: those of the grid, the
+        folder and the resume file before the first point is solved (before the progress bar),
+        the rest at the end.
 
     Returns
     -------
@@ -194,6 +200,8 @@ def run_sweep(
         raise InputError(f"`plot` must be a function of the finished sweep, got {plot!r}")
     if on_record is not None and not callable(on_record):
         raise InputError(f"`on_record` must be a function of one record, got {on_record!r}")
+    if on_note is not None and not callable(on_note):
+        raise InputError(f"`on_note` must be a function of one line of text, got {on_note!r}")
     for name, flag in (("resume", resume), ("force", force), ("progress", progress)):
         if not isinstance(flag, (bool, np.bool_)):
             raise InputError(f"`{name}` must be True or False, got {flag!r}")
@@ -204,7 +212,7 @@ def run_sweep(
     notes += more
     _check_points(problem, spec, columns)
     where = _Where(jobs, scheduler, parsed, factory)
-    hooks = _Hooks(progress, on_record, plot)
+    hooks = _Hooks(progress, on_record, plot, on_note)
     if out is None:
         if resume:
             raise InputError(f"`resume` (--resume) needs an output folder, {OUT}")
@@ -267,6 +275,12 @@ class _Hooks:
     progress: bool
     on_record: Callable[[dict[str, Any]], None] | None
     plot: Callable[[Sweep], None] | None
+    on_note: Callable[[str], None] | None = None
+
+    def notes(self, notes: Sequence[str]) -> None:
+        for note in notes:
+            if self.on_note is not None:
+                self.on_note(note)
 
 
 def _prepare_folder(
@@ -334,6 +348,8 @@ def _run(
     if where.jobs is not None and where.jobs > workers and where.scheduler is None and todo:
         notes.append(f"jobs = {where.jobs} capped at {workers} (columns of work: {len(todo)}, CPUs: {os.cpu_count()})")
 
+    hooks.notes(notes)  # before the bar and the work
+    told = len(notes)
     start = time.perf_counter()
     records = list(done)
     total = sum(len(c.alphas) for c in columns)
@@ -352,7 +368,7 @@ def _run(
             if files is not None:
                 appender = Appender.prepare(files.folder / RESUME_FILE, files.fd, state, spec)
             if hooks.progress:
-                from tqdm import tqdm
+                from tqdm.auto import tqdm  # the notebook widget in a notebook, the text bar on a terminal
 
                 bar = tqdm(total=total, initial=len(done), unit="pt", desc="sweep", dynamic_ncols=True)
             for batch in ex.run(todo) if ex is not None else ():
@@ -375,6 +391,7 @@ def _run(
     sweep = Sweep(spec, tuple(records), tuple(notes), time.perf_counter() - start, folder)
     if folder is not None or hooks.plot is not None:
         sweep = with_theory(sweep, problem)
+    hooks.notes(sweep.notes[told:])
     if folder is not None:
         write_outputs(sweep)
     if hooks.plot is not None:
