@@ -37,6 +37,7 @@ extra_css:
 
 # Build hooks: MathJax into the site; the figures, drawn by ocpstab itself, into docs/figures/ (not in git).
 hooks:
+  - docs/hooks/workdir.py
   - docs/hooks/offline_math.py
   - docs/hooks/figures.py
 
@@ -45,6 +46,7 @@ exclude_docs: |
 
 plugins:
   - search
+  - markdown-exec
   - mkdocstrings:
       default_handler: python
       handlers:
