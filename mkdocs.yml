@@ -47,6 +47,11 @@ exclude_docs: |
 plugins:
   - search
   - markdown-exec
+  - gen-files:
+      scripts:
+        - docs/hooks/gen_api.py
+  - literate-nav:
+      nav_file: SUMMARY.md
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -73,27 +78,7 @@ nav:
       - Large models and the size cap: guide/scale.md
       - Examples: guide/examples.md
   - Command line: cli.md
-  - API reference:
-      - Overview: api/index.md
-      - ocpstab.problem: api/problem.md
-      - ocpstab.scheme: api/scheme.md
-      - ocpstab.tableau: api/tableau.md
-      - ocpstab.pipeline: api/pipeline.md
-      - ocpstab.methods: api/methods.md
-      - ocpstab.methods.indirect: api/indirect.md
-      - ocpstab.result: api/result.md
-      - ocpstab.models: api/models.md
-      - ocpstab.errors: api/errors.md
-      - ocpstab.methods.direct: api/direct.md
-      - ocpstab.compare: api/compare.md
-      - ocpstab.linear: api/linear.md
-      - ocpstab.stability: api/stability.md
-      - ocpstab.onset: api/onset.md
-      - ocpstab.oscillation: api/oscillation.md
-      - ocpstab.sweep: api/sweep.md
-      - ocpstab.models.pendulum: api/pendulum.md
-      - ocpstab.paper.pendulum: api/pendulum_study.md
-      - ocpstab.paper: api/reproduce.md
+  - API reference: api/
   - Models:
       - The elastic inverted pendulum: models/pendulum.md
       - The controlled heat equation: models/heat.md

@@ -250,6 +250,19 @@ def comparison(path: Path) -> None:
     _save(fig, path)
 
 
+def first_solve(path: Path) -> None:
+    """The first solve of the home page and getting-started: `Result.plot` of indirect MP, α = 1e-2, Δt = 0.1."""
+    from ocpstab import MP, solve_indirect
+    from ocpstab.models import jellyfish
+
+    problem = jellyfish()
+    result = solve_indirect(problem, dt=DT, scheme=MP, params={"alpha": 1e-2})
+    fig = result.plot(problem)
+    fig.set_size_inches(8.0, 6.0)
+    fig.tight_layout()
+    _save(fig, path)
+
+
 #: File name in docs/figures/ → the function that draws it.
 FIGURES: dict[str, Callable[[Path], None]] = {
     "spectrum.png": spectrum,
@@ -259,6 +272,7 @@ FIGURES: dict[str, Callable[[Path], None]] = {
     "zigzag.png": zigzag,
     "eigenvalues.png": eigenvalues,
     "comparison.png": comparison,
+    "first-solve.png": first_solve,
 }
 
 
