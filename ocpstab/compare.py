@@ -195,6 +195,16 @@ def compare(
     Returns
     -------
     Comparison
+
+    Examples
+    --------
+    >>> from ocpstab.compare import compare
+    >>> from ocpstab.models import jellyfish
+    >>> c = compare(jellyfish(), 0.1, 0.0, {"alpha": 3e-3})  # implicit Euler, below its threshold 1.01e-2
+    >>> c.status
+    {'indirect': 'success', 'direct': 'success'}
+    >>> bool(c.oscillation["indirect"] > 0.1), bool(c.oscillation["direct"] < 1e-6)
+    (True, True)
     """
     check_problem(problem)
     scheme = as_scheme(scheme)

@@ -104,6 +104,18 @@ def solve(
     ------
     InputError
         For any invalid argument, naming it.
+
+    Examples
+    --------
+    >>> import ocpstab
+    >>> from ocpstab.models import jellyfish
+    >>> problem = jellyfish()
+    >>> r = ocpstab.solve(problem, dt=0.1, scheme=ocpstab.MP, params={"alpha": 1e-2})
+    >>> r.success, r.method, r.x.shape, r.lam.shape
+    (True, 'indirect', (101, 1), (101, 1))
+    >>> d = ocpstab.solve(problem, 0.1, "MP", {"alpha": 1e-2}, method="direct")
+    >>> bool(abs(d.x - r.x).max() < 1e-8)  # direct MP solves the indirect MP equations
+    True
     """
     problem = check_problem(problem)
     m = method_for(method)

@@ -251,6 +251,22 @@ class RKScheme:
         For a tableau that is not one, a costate tableau with another number of stages, one whose
         weights are not those of `tableau` (the step's costate update and the cost share the weights), or
         node controls with a tableau without stages at both nodes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ocpstab import RKScheme, solve
+    >>> from ocpstab.models import jellyfish
+    >>> gauss2 = RKScheme("gauss2")
+    >>> gauss2.stages, gauss2.order
+    (2, 4)
+    >>> problem = jellyfish()
+    >>> fine = solve(problem, 0.05, gauss2, {"alpha": 1e-2})
+    >>> coarse = solve(problem, 0.1, gauss2, {"alpha": 1e-2})
+    >>> exact = {dt: problem.exact(r.t, r.params)["x"] for dt, r in ((0.05, fine), (0.1, coarse))}
+    >>> rate = np.log2(np.abs(coarse.x - exact[0.1]).max() / np.abs(fine.x - exact[0.05]).max())
+    >>> bool(rate > 3.5)  # fourth order at the nodes
+    True
     """
 
     tableau: ButcherTableau

@@ -216,6 +216,18 @@ def analyse(
     -----
     On the jellyfish the eigenvalues are the paper's Eq. 15 (MP) and Eq. 22 (iE); see
     `ocpstab.models.jellyfish.indirect_eigenvalues` for every τ.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ocpstab.models import jellyfish
+    >>> from ocpstab.models.jellyfish import indirect_eigenvalues
+    >>> from ocpstab.stability import analyse
+    >>> rep = analyse(jellyfish(), 0.1, "iE", {"alpha": 1e-3})
+    >>> bool(rep.spectral_radius < 1), bool(rep.dichotomy_preserved)  # "stable" by ρ, yet the dichotomy is lost
+    (True, False)
+    >>> bool(np.allclose(np.sort(rep.eigenvalues.real), np.sort(indirect_eigenvalues(0.0, 0.1, 1e-3))))  # closed form
+    True
     """
     problem, dt, scheme, values = check_point(problem, dt, scheme, params, "the stability analysis")
     growth_tol, angle_tol = check_growth_tol(growth_tol), check_angle_tol(angle_tol)

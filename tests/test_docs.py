@@ -360,3 +360,33 @@ def test_cli_reference_names_every_command_option_and_json_key():
     keys = set(payload) | {f"{k}" for k in payload["timing"]} | set(payload["stats"])
     missing += [f"JSON key {k}" for k in sorted(keys) if f"`{k}`" not in text]
     assert not missing, missing
+
+
+def test_the_main_entry_points_have_examples_that_the_suite_runs():
+    """solve, compare, analyse, observed_onset, run_sweep, Problem.define and RKScheme show a runnable example.
+
+    The root conftest.py collects every ``>>>`` example of the package's docstrings as a doctest (Sybil), so an
+    example here is also a test; this checks that each main entry point keeps one.
+    """
+    import inspect
+
+    import ocpstab
+    from ocpstab.compare import compare
+    from ocpstab.sweep import run_sweep
+
+    entry_points = [
+        ocpstab.solve,
+        compare,
+        ocpstab.analyse,
+        ocpstab.observed_onset,
+        run_sweep,
+        ocpstab.Problem.define,
+        ocpstab.RKScheme,
+    ]
+    missing = []
+    for obj in entry_points:
+        doc = inspect.getdoc(obj) or ""
+        section = doc.split("Examples\n--------\n", 1)
+        if len(section) < 2 or ">>> " not in section[1]:
+            missing.append(obj.__qualname__)
+    assert not missing, missing

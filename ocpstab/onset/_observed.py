@@ -176,6 +176,15 @@ def observed_onset(
     Returns
     -------
     ObservedOnset
+
+    Examples
+    --------
+    >>> from ocpstab.models import jellyfish
+    >>> from ocpstab.models.jellyfish import alpha_threshold
+    >>> from ocpstab.onset import observed_onset
+    >>> on = observed_onset(jellyfish(), 0.05, method="indirect", scheme="iE")
+    >>> bool(abs(on.observed_alpha / alpha_threshold(0.0, 0.05) - 1) < 0.02)  # the closed-form threshold
+    True
     """
     problem = check_problem(problem)
     scheme = as_scheme(scheme)

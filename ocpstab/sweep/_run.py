@@ -178,6 +178,19 @@ def run_sweep(
         another run without `force`, holding a sweep without `resume`), a resume file that
         is corrupt, foreign, unreadable, read-only or a folder, a malformed or unreachable
         scheduler.
+
+    Examples
+    --------
+    >>> from ocpstab.models import load_model
+    >>> from ocpstab.sweep import run_sweep
+    >>> sweep = run_sweep(
+    ...     load_model("jellyfish"), methods=("indirect", "direct"), taus=(0.0,),
+    ...     alpha=(1e-4, 1e-1, 4), dt=(0.1, 0.2, 2), jobs=1,
+    ... )
+    >>> len(sweep.records)
+    16
+    >>> sorted({r["observed_class"] for r in sweep.records if r["method"] == "direct"})  # direct iE never oscillates
+    ['smooth']
     """
     problem = _check_problem(problem)
     if factory is not None and not callable(factory):
