@@ -52,6 +52,11 @@ plugins:
         - docs/hooks/gen_api.py
   - literate-nav:
       nav_file: SUMMARY.md
+  - mkdocs-jupyter:
+      include: ["guide/tour.ipynb"]
+      execute: true
+      allow_errors: false
+      include_source: true
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -77,6 +82,7 @@ nav:
       - Sweeps and Dask: guide/sweeps.md
       - Large models and the size cap: guide/scale.md
       - Examples: guide/examples.md
+      - A notebook tour: guide/tour.ipynb
   - Command line: cli.md
   - API reference: api/
   - Models:

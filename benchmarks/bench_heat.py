@@ -267,6 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", metavar="FILE", help="append every case as one JSON line")
     parser.add_argument("--repeat", type=int, default=1, help="run each case this often; seconds: the minimum")
     parser.add_argument("--case", nargs=3, metavar=("KIND", "NX", "N"), help="run one case in this process")
+    parser.add_argument("--write", action="store_true", help="write the table into docs/snippets/timings.md")
     args = parser.parse_args(argv)
     if args.case:
         kind, nx, N = args.case[0], int(args.case[1]), int(args.case[2])
@@ -295,7 +296,56 @@ def main(argv: list[str] | None = None) -> int:
         parts = [f"{key} {s:.2f}" for key, s in slopes.items() if s is not None]
         if parts:
             print(f"  {kind:<22} " + ", ".join(parts) + f" (nx {rows[0]['nx']} → {rows[-1]['nx']})")
+    if args.write:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from _timings import write_section
+
+        print(f"wrote {write_section('heat', table(done))}")
     return 0
+
+
+def table(done: list[dict]) -> str:
+    """A Markdown table of the finished cases: a row per kind, a column per (nx, N); each cell build / solve /
+    peak, the indirect solve over the best spsolve and the direct one over the hand-written nlpsol in brackets."""
+    sizes = sorted({(r["nx"], r["N"]) for r in done}, key=lambda c: c[0] * c[1])
+    kinds = list(dict.fromkeys(r["kind"] for r in done))
+    by = {(r["kind"], r["nx"], r["N"]): r for r in done}
+
+    def floor(kind: str, nx: int, N: int) -> float | None:
+        if kind.startswith("indirect"):
+            times = [r["solve_s"] for (k, x, n), r in by.items() if k.startswith("spsolve") and (x, n) == (nx, N)]
+            times = [t for t in times if t]
+            return min(times) if times else None
+        if kind == "direct":
+            r = by.get(("nlpsol", nx, N))
+            return r.get("solve_s") if r else None
+        return None
+
+    def cell(kind: str, nx: int, N: int) -> str:
+        r = by.get((kind, nx, N))
+        if r is None:
+            return ""
+        if "stopped" in r:
+            return f"stopped: {r['stopped']}"
+        parts = []
+        if r.get("build_s") is not None:
+            parts.append(f"{r['build_s']:.2f} s")
+        if r.get("solve_s") is not None:
+            base = floor(kind, nx, N)
+            parts.append(f"{r['solve_s']:.2f} s" + (f" ({r['solve_s'] / base:.2f}×)" if base else ""))
+        if r.get("analyse_s") is not None:
+            parts.append(f"analyse {r['analyse_s']:.2f} s, dichotomy check {r.get('dichotomy_s', 0.0):.2f} s")
+        if r.get("sprank_shipped_s") is not None:
+            parts.append(f"{r['sprank_shipped_s']:.2f} s")
+        if r.get("peak_rss_mb") is not None:
+            parts.append(f"{r['peak_rss_mb'] / 1024:.2f} GB")
+        return " / ".join(parts)
+
+    head = "| case | " + " | ".join(f"nx = {nx}, N = {N}" for nx, N in sizes) + " |"
+    lines = [head, "|---|" + "---|" * len(sizes)]
+    for kind in kinds:
+        lines.append(f"| `{kind}` | " + " | ".join(cell(kind, nx, N) for nx, N in sizes) + " |")
+    return "\n".join(lines)
 
 
 def _ok(r: dict) -> bool:

@@ -209,6 +209,13 @@ FIGURES = {
     "theory": ["eigenvalues.png", "zigzag.png"],
     "guide/sweeps": ["phase.png"],
     "guide/comparison": ["comparison.png"],
+    "": ["first-solve.png"],
+    "getting-started": ["first-solve.png"],
+    "models/heat": ["heat_phase.png", "heat_ringing.png"],
+    "models/pendulum": ["fig4_pendulum.png", "fig4_onset.png"],
+    "guide/bounds": ["fig5_bounds.png"],
+    "theory-rk": ["rk_phase.png"],
+    "guide/examples": ["jellyfish_indirect.png", "tau_family.png", "user_model.png", "rk_orders.png"],
 }
 
 
@@ -291,7 +298,7 @@ def test_no_internal_or_stale_words_in_the_docs():
 
 def _python_blocks(markdown: str, heading: str) -> list[str]:
     section = markdown.split(f"\n## {heading}\n", 1)[1].split("\n## ", 1)[0]
-    return re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    return re.findall(r"```python[^\n]*\n(.*?)```", section, flags=re.S)
 
 
 def test_the_closed_form_example_of_the_model_guide_runs_and_is_exact():

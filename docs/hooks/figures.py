@@ -10,7 +10,11 @@ few seconds, and an unchanged source tree draws nothing.
 from __future__ import annotations
 
 import logging
+import os
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 import warnings
 from collections.abc import Callable
@@ -115,8 +119,8 @@ def velocity(path: Path) -> None:
 
 def phase(path: Path) -> None:
     """Fig. 3: the (α, Δt) phase diagram of the jellyfish, indirect and direct, MP and iE, on a small grid."""
-    from ocpstab.models.jellyfish import alpha_threshold, direct_alpha_threshold
     from ocpstab.models import load_model
+    from ocpstab.models.jellyfish import alpha_threshold, direct_alpha_threshold
     from ocpstab.plots import plot_phase
     from ocpstab.sweep import run_sweep
 
@@ -276,6 +280,83 @@ FIGURES: dict[str, Callable[[Path], None]] = {
 }
 
 
+# ---------------------------------------------------------------------- the reproduction's and the examples' figures
+def _study(name: str) -> Callable[[Path], None]:
+    """A stage of `ocpstab reproduce` on its quick grids (the same code, coarser), written into `folder`."""
+
+    def run(folder: Path) -> None:
+        from ocpstab.paper.plan import QUICK
+
+        if name == "bounds":
+            from ocpstab.paper.bounds import bounds_study
+
+            bounds_study(folder, QUICK, jobs=1)
+        elif name == "rk":
+            from ocpstab.paper.rk import rk_study
+
+            rk_study(folder, QUICK, jobs=1)
+        elif name == "heat":
+            from ocpstab.paper.heat import heat_study
+
+            heat_study(folder, QUICK, jobs=1)
+        elif name == "fig4":
+            from ocpstab.paper.pendulum_report import reproduce_fig4
+
+            reproduce_fig4(folder, QUICK)
+
+    return run
+
+
+def _example(script: str) -> Callable[[Path], None]:
+    """An example script of examples/, run as a reader runs it, with its output folder."""
+
+    def run(folder: Path) -> None:
+        root = Path(__file__).resolve().parents[2]
+        env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(root)}
+        proc = subprocess.run(
+            [sys.executable, str(root / "examples" / script), str(folder)],
+            cwd=root,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
+        if proc.returncode != 0:
+            raise PluginError(f"examples/{script} failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
+
+    return run
+
+
+#: A producer of several figures (a reproduction stage, an example script) → the PNGs it writes that the pages
+#: show, each copied into docs/figures/ under the same name.
+PRODUCERS: dict[str, tuple[Callable[[Path], None], tuple[str, ...]]] = {
+    "bounds": (_study("bounds"), ("fig5_bounds.png",)),
+    "rk": (_study("rk"), ("rk_phase.png",)),
+    "heat": (_study("heat"), ("heat_phase.png", "heat_ringing.png")),
+    "fig4": (_study("fig4"), ("fig4_pendulum.png", "fig4_onset.png")),
+    "examples/jellyfish_indirect.py": (_example("jellyfish_indirect.py"), ("jellyfish_indirect.png",)),
+    "examples/tau_family.py": (_example("tau_family.py"), ("tau_family.png",)),
+    "examples/user_model.py": (_example("user_model.py"), ("user_model.png",)),
+    "examples/jellyfish_direct_vs_indirect.py": (
+        _example("jellyfish_direct_vs_indirect.py"),
+        ("jellyfish_direct_vs_indirect.png",),
+    ),
+    "examples/rk_orders.py": (_example("rk_orders.py"), ("rk_orders.png",)),
+}
+
+
+def _produce(name: str, out: Path) -> None:
+    fn, pngs = PRODUCERS[name]
+    with tempfile.TemporaryDirectory(prefix="ocpstab-figures-") as tmp:
+        fn(Path(tmp))
+        for png in pngs:
+            found = sorted(Path(tmp).rglob(png))
+            if not found:
+                raise PluginError(f"{name} wrote no {png}")
+            shutil.copyfile(found[0], out / f".{png}.tmp")
+            (out / f".{png}.tmp").replace(out / png)
+
+
 # ---------------------------------------------------------------------- the build
 def _legend_below(fig, ncol: int) -> None:
     """Replace the legends of the panels by one legend under them, each label once, covering no data."""
@@ -315,7 +396,7 @@ def _import_ocpstab(root: Path) -> None:
 
 def newest_source(root: Path) -> float:
     """Modification time of the newest file the figures depend on."""
-    paths = [Path(__file__).resolve(), *(root / "ocpstab").rglob("*.py")]
+    paths = [Path(__file__).resolve(), *(root / "ocpstab").rglob("*.py"), *(root / "examples").rglob("*.py")]
     return max(p.stat().st_mtime for p in paths)
 
 
@@ -331,5 +412,12 @@ def on_pre_build(config: MkDocsConfig) -> None:
         t0 = time.perf_counter()
         FIGURES[name](out / name)
         log.debug("figure %s drawn in %.2f s", name, time.perf_counter() - t0)
-    if stale:
-        log.info("figures: drew %s in %.1f s", ", ".join(stale), time.perf_counter() - start)
+    produced = [
+        name
+        for name, (_, pngs) in PRODUCERS.items()
+        if any(not (out / png).is_file() or (out / png).stat().st_mtime <= newest for png in pngs)
+    ]
+    for name in produced:
+        _produce(name, out)
+    if stale or produced:
+        log.info("figures: drew %s in %.1f s", ", ".join(stale + produced), time.perf_counter() - start)

@@ -8,7 +8,8 @@ Run by the ``gen-files`` plugin at every build.  It writes, as virtual pages und
   except the command-line layer ``ocpstab.commands`` and ``ocpstab.cli``, which docs/cli.md documents), with
   a mkdocstrings ``:::`` directive; a module that a hand-written page already documents with ``:::`` is linked
   to that page instead of being documented twice;
-- ``api/SUMMARY.md``: the navigation of those pages (mkdocs-literate-nav).
+- ``api/SUMMARY.md``: the navigation of those pages (mkdocs-literate-nav);
+- ``guide/tour.ipynb``: the notebook ``examples/tour.ipynb``, which mkdocs-jupyter executes and renders.
 
 A module or a name added to the package appears in the reference without anything else to edit.
 """
@@ -150,3 +151,7 @@ def _source(module: str) -> str:
 
 
 main()
+
+# The notebook of examples/ on its page (mkdocs-jupyter executes it when the site is built).
+with mkdocs_gen_files.open("guide/tour.ipynb", "w") as f:
+    f.write((DOCS.parent / "examples" / "tour.ipynb").read_text(encoding="utf-8"))

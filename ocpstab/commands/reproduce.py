@@ -12,7 +12,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="regenerate the paper's figures, data and REPORT.md",
         description="Regenerate every figure and number of the paper (Figs. 1-4, the pendulum onset study) and of "
         "the toolkit's own sections (control bounds, Runge-Kutta schemes, the heat equation), their data and "
-        "REPORT.md into one folder; about 40 s on 2 cores.",
+        "REPORT.md into one folder. REPORT.md ends with the time of each stage; the measured run times are on the "
+        "documentation's paper-reproduction page.",
     )
     p.add_argument(
         "--out", "-o", default="ocpstab-results", metavar="DIR", help="output folder (default: ./ocpstab-results)"
@@ -28,7 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--quick",
         action="store_true",
-        help="the same stages and files on coarse grids, in a few seconds (default: off)",
+        help="the same stages and files on coarse grids, for tests and the documentation's figures (default: off)",
     )
     p.set_defaults(run=run)
 
