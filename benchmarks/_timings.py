@@ -45,7 +45,8 @@ def write_section(name: str, body: str, command: str | None = None) -> Path:
         f"*{machine()}, by `{command}`.*\n\n{body.strip()}\n"
         f"<!-- --8<-- [end:{name}] -->\n"
     )
-    pattern = re.compile(rf"<!-- --8<-- \[start:{re.escape(name)}\] -->\n.*?<!-- --8<-- \[end:{re.escape(name)}\] -->\n", re.S)
+    key = re.escape(name)
+    pattern = re.compile(rf"<!-- --8<-- \[start:{key}\] -->\n.*?<!-- --8<-- \[end:{key}\] -->\n", re.S)
     text = pattern.sub(lambda _m: block, text) if pattern.search(text) else text.rstrip("\n") + "\n\n" + block
     FILE.parent.mkdir(parents=True, exist_ok=True)
     FILE.write_text(text, encoding="utf-8")

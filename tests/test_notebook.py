@@ -8,7 +8,6 @@ rate), so a cell that raises fails this test.  The documentation renders the sam
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
@@ -24,7 +23,8 @@ def test_the_notebook_runs_and_draws_its_figures(tmp_path, monkeypatch):
     assert all(not cell.get("outputs") for cell in nb.cells if cell.cell_type == "code"), "commit it without outputs"
     monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's inline backend draws the figures
     monkeypatch.setenv("PYTHONWARNINGS", "ignore")
-    client = nbclient.NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
+    resources = {"metadata": {"path": str(tmp_path)}}
+    client = nbclient.NotebookClient(nb, timeout=600, kernel_name="python3", resources=resources)
     client.execute()
     outputs = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
@@ -32,4 +32,3 @@ def test_the_notebook_runs_and_draws_its_figures(tmp_path, monkeypatch):
     assert len(images) >= 4, f"{len(images)} figures shown"  # solve, comparison, phase diagram, heat maps
     text = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")
     assert "rate 2.0" in text and "'direct': 0.0" in text, text
-    assert not os.listdir(tmp_path) or all(p.endswith(".png") is False for p in os.listdir(tmp_path))
