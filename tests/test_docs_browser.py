@@ -80,7 +80,8 @@ def test_formulas_are_typeset_offline(built_site, tmp_path, page):
 #: blocks (``text`` fences: diagrams, tables of numbers) that wrap, and images that did not load.
 PAGE_CHECKS = r"""
 const done = arguments[arguments.length - 1];
-const ready = window.MathJax && MathJax.startup && MathJax.startup.promise ? MathJax.startup.promise : Promise.resolve();
+const mj = window.MathJax;
+const ready = mj && mj.startup && mj.startup.promise ? mj.startup.promise : Promise.resolve();
 ready.then(() => {
   const out = {rawTex: [], clipped: [], wrapped: [], broken: []};
   const body = document.querySelector("article") || document.body;
@@ -101,7 +102,7 @@ ready.then(() => {
     const r = m.getBoundingClientRect(), b = box.getBoundingClientRect();
     const wide = r.width > column.width + 1 || r.right > column.right + 1;
     if (wide && !scrolls) out.clipped.push(m.textContent.slice(0, 60));
-    if (scrolls && b.right > column.right + 1) out.clipped.push("scroll box wider than the column: " + m.textContent.slice(0, 60));
+    if (scrolls && b.right > column.right + 1) out.clipped.push("scroll box too wide: " + m.textContent.slice(0, 60));
   });
   document.querySelectorAll(".language-text pre > code, pre > code.language-text").forEach(c => {
     const lines = c.textContent.replace(/\n$/, "").split("\n").length;
