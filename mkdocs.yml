@@ -43,6 +43,7 @@ hooks:
 
 exclude_docs: |
   hooks/
+  snippets/
 
 plugins:
   - search

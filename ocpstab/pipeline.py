@@ -113,8 +113,7 @@ def solve(
     >>> r = ocpstab.solve(problem, dt=0.1, scheme=ocpstab.MP, params={"alpha": 1e-2})
     >>> r.success, r.method, r.x.shape, r.lam.shape
     (True, 'indirect', (101, 1), (101, 1))
-    >>> d = ocpstab.solve(problem, 0.1, "MP", {"alpha": 1e-2}, method="direct")
-    >>> bool(abs(d.x - r.x).max() < 1e-8)  # direct MP solves the indirect MP equations
+    >>> bool(abs(ocpstab.solve(problem, 0.1, "MP", {"alpha": 1e-2}, method="direct").x - r.x).max() < 1e-8)
     True
     """
     problem = check_problem(problem)

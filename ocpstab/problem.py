@@ -192,19 +192,15 @@ class Problem:
 
         Examples
         --------
-        The integrator x' = u with cost ½∫(x² + αu²) and x(0) = 1, whose solution is
-        x = cosh(ω(T − t)) / cosh(ωT), ω = 1/√α:
+        The integrator x' = u, cost ½∫(x² + αu²), x(0) = 1: x = cosh(ω(T − t)) / cosh(ωT), ω = 1/√α.
 
         >>> import casadi as ca
         >>> import numpy as np
         >>> from ocpstab import Problem, solve
         >>> x, u, alpha = ca.SX.sym("x"), ca.SX.sym("u"), ca.SX.sym("alpha")
         >>> problem = Problem.define(
-        ...     name="integrator", states=x, controls=u,
-        ...     parameters=[(alpha, 0.25, "control weight", True)],
-        ...     dynamics=u, running_cost=0.5 * x**2 + 0.5 * alpha * u**2,
-        ...     initial_state=1.0, horizon=1.0,
-        ... )
+        ...     name="integrator", states=x, controls=u, parameters=[(alpha, 0.25, "control weight", True)],
+        ...     dynamics=u, running_cost=0.5 * x**2 + 0.5 * alpha * u**2, initial_state=1.0, horizon=1.0)
         >>> r = solve(problem, 0.01, "MP")
         >>> exact = np.cosh(2.0 * (1.0 - r.t)) / np.cosh(2.0)
         >>> bool(np.abs(r.x[:, 0] - exact).max() < 1e-4)

@@ -59,7 +59,7 @@ def build_site(tmp_path_factory) -> Path:
             env=env,
             capture_output=True,
             text=True,
-            timeout=300,
+            timeout=1200,  # it runs the pages' blocks, the notebook and the reproduction's quick stages
         )
         assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
         _SITE["site"] = site
@@ -182,7 +182,7 @@ def sphinx_roles(page: PageText) -> list[str]:
 
 # ---------------------------------------------------------------------- the build
 def test_mkdocs_build_strict(built_site):
-    api = (built_site / "api" / "indirect" / "index.html").read_text(encoding="utf-8")
+    api = (built_site / "api" / "methods.indirect" / "index.html").read_text(encoding="utf-8")
     assert "solve_indirect" in api and "Returns" in api  # the API pages come from the docstrings
     guide = (built_site / "guide" / "own-models" / "index.html").read_text(encoding="utf-8")
     assert "every number below is a parameter a user may --set" in guide  # the example file itself
@@ -281,7 +281,8 @@ def test_the_page_checks_see_what_they_look_for():
 # ---------------------------------------------------------------------- the pages' content
 def test_every_page_is_in_the_nav():
     nav = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
-    pages_ = sorted(p.relative_to(ROOT / "docs").as_posix() for p in (ROOT / "docs").rglob("*.md"))
+    docs = ROOT / "docs"
+    pages_ = sorted(p.relative_to(docs).as_posix() for p in docs.rglob("*.md") if "snippets" not in p.parts)
     assert pages_ and all(page in nav for page in pages_), pages_
 
 
