@@ -37,14 +37,27 @@ extra_css:
 
 # Build hooks: MathJax into the site; the figures, drawn by ocpstab itself, into docs/figures/ (not in git).
 hooks:
+  - docs/hooks/workdir.py
   - docs/hooks/offline_math.py
   - docs/hooks/figures.py
 
 exclude_docs: |
   hooks/
+  snippets/
 
 plugins:
   - search
+  - markdown-exec
+  - gen-files:
+      scripts:
+        - docs/hooks/gen_api.py
+  - literate-nav:
+      nav_file: SUMMARY.md
+  - mkdocs-jupyter:
+      include: ["guide/tour.ipynb"]
+      execute: true
+      allow_errors: false
+      include_source: true
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -71,28 +84,9 @@ nav:
       - Sweeps and Dask: guide/sweeps.md
       - Large models and the size cap: guide/scale.md
       - Examples: guide/examples.md
+      - A notebook tour: guide/tour.ipynb
   - Command line: cli.md
-  - API reference:
-      - Overview: api/index.md
-      - ocpstab.problem: api/problem.md
-      - ocpstab.scheme: api/scheme.md
-      - ocpstab.tableau: api/tableau.md
-      - ocpstab.pipeline: api/pipeline.md
-      - ocpstab.methods: api/methods.md
-      - ocpstab.methods.indirect: api/indirect.md
-      - ocpstab.result: api/result.md
-      - ocpstab.models: api/models.md
-      - ocpstab.errors: api/errors.md
-      - ocpstab.methods.direct: api/direct.md
-      - ocpstab.compare: api/compare.md
-      - ocpstab.linear: api/linear.md
-      - ocpstab.stability: api/stability.md
-      - ocpstab.onset: api/onset.md
-      - ocpstab.oscillation: api/oscillation.md
-      - ocpstab.sweep: api/sweep.md
-      - ocpstab.models.pendulum: api/pendulum.md
-      - ocpstab.paper.pendulum: api/pendulum_study.md
-      - ocpstab.paper: api/reproduce.md
+  - API reference: api/
   - Models:
       - The elastic inverted pendulum: models/pendulum.md
       - The controlled heat equation: models/heat.md

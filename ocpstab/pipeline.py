@@ -118,6 +118,17 @@ def solve(
     ------
     InputError
         For any invalid argument, naming it.
+
+    Examples
+    --------
+    >>> import ocpstab
+    >>> from ocpstab.models import jellyfish
+    >>> problem = jellyfish()
+    >>> r = ocpstab.solve(problem, dt=0.1, scheme=ocpstab.MP, params={"alpha": 1e-2})
+    >>> r.success, r.method, r.x.shape, r.lam.shape
+    (True, 'indirect', (101, 1), (101, 1))
+    >>> bool(abs(ocpstab.solve(problem, 0.1, "MP", {"alpha": 1e-2}, method="direct").x - r.x).max() < 1e-8)
+    True
     """
     begin = time.perf_counter()
     problem, m, scheme, values, bounds, N, dt = _checked(problem, dt, scheme, params, method, steps, guess)

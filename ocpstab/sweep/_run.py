@@ -192,6 +192,19 @@ def run_sweep(
         scheduler; and, before the first point, whatever a solve of some point would refuse
         (`ocpstab.pipeline.check_point`: a scheme the method does not take, control bounds with
         lower > upper, a solve above the memory cap, an invalid ``OCPSTAB_MEMORY_CAP``).
+
+    Examples
+    --------
+    >>> from ocpstab.models import load_model
+    >>> from ocpstab.sweep import run_sweep
+    >>> sweep = run_sweep(
+    ...     load_model("jellyfish"), methods=("indirect", "direct"), taus=(0.0,),
+    ...     alpha=(1e-4, 1e-1, 4), dt=(0.1, 0.2, 2), jobs=1,
+    ... )
+    >>> len(sweep.records)
+    16
+    >>> sorted({r["observed_class"] for r in sweep.records if r["method"] == "direct"})  # direct iE never oscillates
+    ['smooth']
     """
     problem = _check_problem(problem)
     if factory is not None and not callable(factory):
