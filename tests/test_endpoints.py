@@ -349,3 +349,17 @@ def test_a_model_without_alpha_has_no_control_weight_and_solves():
         running_cost=0.5 * (x - 1) ** 2 + k / 2 * u**2, initial_state=0.0, horizon=1.0, control_weight="k",
     )  # fmt: skip
     assert ocpstab.solve(w, 0.1, "MP", {"k": 0.5}).alpha == 0.5
+
+
+@pytest.mark.parametrize("method", ["indirect", "direct"])
+def test_fixing_the_end_does_not_move_the_midpoint_onset_of_the_tracking_double_integrator(method):
+    """Rest to rest against a free end, ½(x − 1)² + (α/2)u², Δt = 0.05: the same observed MP onset, near the
+    |s|Δt = 2 estimate α = w (Δt/2)⁴ of its complex modes s⁴ = −w/α."""
+    onsets = [
+        ocpstab.onset.observed_onset(
+            load_model(spec), 0.05, method=method, scheme="MP", params={"w": 1.0}, alpha_range=(1e-10, 1e-2), rtol=1e-3
+        ).observed_alpha
+        for spec in ("double-integrator", "double-integrator:final=free")
+    ]
+    assert onsets[0] == pytest.approx(onsets[1], rel=2e-3)
+    assert onsets[0] == pytest.approx(0.025**4, rel=0.15)
