@@ -363,3 +363,17 @@ def test_fixing_the_end_does_not_move_the_midpoint_onset_of_the_tracking_double_
     ]
     assert onsets[0] == pytest.approx(onsets[1], rel=2e-3)
     assert onsets[0] == pytest.approx(0.025**4, rel=0.15)
+
+
+def test_plots_mark_fixed_ends_and_name_a_free_final_time():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    p = load_model("brachistochrone")
+    r = ocpstab.solve(p, None, "MP", method="direct", steps=20, guess=_line_guess(20, 20))
+    fig = r.plot(p)
+    labels = [line.get_label() for ax in fig.axes for line in ax.get_lines()]
+    assert "x(T) fixed" in labels and "y(T) fixed" in labels and "v(T) fixed" not in labels
+    title = fig._suptitle.get_text()
+    assert "T = 1.80" in title and "(free)" in title and "nan" not in title
+    matplotlib.pyplot.close(fig)

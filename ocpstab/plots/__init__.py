@@ -99,7 +99,7 @@ def plot_solutions(
     same_grid = len(results) == 2 and _same_grid(*results)
     xs, us = _names(problem, nx, nu)
     runs = ", ".join(dict.fromkeys(f"{r.method} {r.scheme.name}" for r in results))
-    title = title or f"{first.model}: {runs}; α = {first.alpha:g}, Δt = {first.dt:g}"
+    title = title or f"{first.model}: {runs}; {_point_text(first)}"
     if view == "maps" or (view == "auto" and nx > MAX_LINES):
         return plot_maps(results, (xs, us), closed, _closed_values, same_grid, title)
     rows = nx + nu + nx + (1 if same_grid else 0)
@@ -127,6 +127,7 @@ def plot_solutions(
         for i in range(nx):
             axes[nx + nu + i].plot(tt, ex["lam"][:, i], "k:", lw=1.2, label="closed form")
     _mark_bounds(axes[nx : nx + nu], first)
+    _mark_endpoints(axes[:nx], first, xs)
     if inset is None:
         inset = len(results) > 1
     elif not isinstance(inset, (bool, np.bool_)):
@@ -175,6 +176,38 @@ def _mark_bounds(axes, r: Result) -> None:
                 matplotlib.lines.Line2D([], [], color="0.35", ls="--", lw=0.8, label="bounds"),
             ]
             ax.legend(handles=handles, fontsize=7, loc="center right")
+
+
+def _point_text(r: Result) -> str:
+    """``α = …, Δt = …`` of a result: its control weight (none for a model without one), a free T with N."""
+    parts = (
+        []
+        if r.control_weight is None
+        else [f"{'α' if r.control_weight == 'alpha' else r.control_weight} = {r.alpha:g}"]
+    )
+    if (r.endpoint or {}).get("final_time_bounds") is not None:
+        parts.append(f"T = {r.t[-1]:.6g} (free), N = {r.N}")
+    parts.append(f"Δt = {r.dt:g}")
+    return ", ".join(parts)
+
+
+def _mark_endpoints(axes, r: Result, names: list[str]) -> None:
+    """Fixed final states (a filled diamond at t = T), free initial states (an open circle at t = 0) and the final
+    states' bounds (a dashed segment over the last tenth of the horizon), from the first result's `endpoint`."""
+    end = r.endpoint or {}
+    fixed = {label.split("(T) = ")[0] for label in end.get("terminal_constraints") or [] if "(T) = " in label}
+    free = set(end.get("free_initial_state") or [])
+    bounds = end.get("final_state_bounds")
+    T = r.t[-1]
+    for i, (ax, name) in enumerate(zip(axes, names)):
+        if name in fixed:
+            ax.plot([T], [r.x[-1, i]], "D", color="k", ms=5, zorder=6, label=f"{name}(T) fixed")
+        if name in free:
+            ax.plot([r.t[0]], [r.x[0, i]], "o", mfc="none", color="k", ms=6, zorder=6, label=f"{name}(0) free")
+        if bounds is not None:
+            for value in (bounds["lower"][i], bounds["upper"][i]):
+                if np.isfinite(value):
+                    ax.plot([0.9 * T, T], [value, value], color="0.35", ls="--", lw=0.9, zorder=1)
 
 
 def _closed_form(exact: bool | ClosedForm | None, problem: Problem | None) -> ClosedForm | None:
