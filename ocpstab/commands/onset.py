@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
             alpha_range=(lo, hi),
             rtol=args.rtol,
         )
-    params = {k: v for k, v in point.values.items() if k != "alpha"}
+    params = {k: v for k, v in point.values.items() if k != point.problem.control_weight}
     payload = {"model": point.problem.name, **onset.to_dict(), "params": params}
     if args.json is not None:
         write_files([(args.json, render_json(payload), "--json")])

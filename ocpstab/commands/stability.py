@@ -130,5 +130,6 @@ def run(args: argparse.Namespace) -> int:
     elif not ok:
         say(args, f"{point.problem.name}: the solve to linearise around failed: {payload['solve']['message']}")
     else:
-        say(args, stability_line(payload, args.method, point.values["alpha"], point.dt))
+        weight = point.problem.control_weight
+        say(args, stability_line(payload, args.method, point.values.get(weight, float("nan")), point.dt))
     return 0 if ok else 1

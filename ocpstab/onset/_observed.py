@@ -203,8 +203,9 @@ def observed_onset(
     problem.steps(values, dt)
     m = method_for(method)
     if solve is None:
+        weight = problem.require_control_weight("the observed onset")
         for alpha in (hi, lo):  # what a solve of the search would refuse, before the theory and the first solve
-            check_point(problem, dt, scheme, {**values, "alpha": alpha}, method=m)
+            check_point(problem, dt, scheme, {**values, weight: alpha}, method=m)
         solve, solver = resolve_solve(problem, m, scheme, values)
     elif not callable(solve):
         raise InputError(f"`solve` must be a callable (dt, alpha) -> Result, got {type(solve).__name__}")

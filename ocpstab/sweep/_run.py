@@ -254,10 +254,11 @@ def _check_points(problem: Problem, spec: SweepSpec, columns: Sequence[Column]) 
     grid (they may depend on α).  The checks build nothing, so a refused sweep costs no solve.
     """
     overrides = dict(spec.overrides)
+    weight = problem.require_control_weight("a phase sweep")
     if problem.has_bounds:
         for alpha in spec.grid.alphas:
-            problem.control_bounds(problem.values({**overrides, "alpha": alpha}))
-    values = {**overrides, "alpha": spec.grid.alphas[0]}
+            problem.control_bounds(problem.values({**overrides, weight: alpha}))
+    values = {**overrides, weight: spec.grid.alphas[0]}
     T = problem.values(values)["T"]
     for col in columns:
         check_point(problem, T / col.N, scheme_of(col.tau), values, method=col.method)
