@@ -12,14 +12,24 @@ import math
 import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from ._define import check_free, expression
-from .errors import ModelError
+from ._format import json_bounds, json_float, json_optional_array
+from .errors import InputError, ModelError
 
-__all__ = ["Endpoints", "endpoints"]
+__all__ = [
+    "ENDPOINT_KEYS",
+    "EndpointViews",
+    "Endpoints",
+    "direct_endpoint",
+    "endpoint_from_dict",
+    "endpoints",
+    "result_endpoint",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,3 +244,136 @@ def endpoints(
             )
         times = (t_min, t_max)
     return Endpoints(tuple(free), phi0, psi, tuple(labels), lbxN, ubxN, times)
+
+
+class EndpointViews:
+    """The endpoint conditions of a `ocpstab.Problem` as it reads them (a base of the Problem class)."""
+
+    @property
+    def free_time(self) -> bool:
+        """True when the final time T is an unknown in `final_time` (T_min, T_max)."""
+        return self.ends is not None and self.ends.final_time is not None
+
+    @property
+    def final_time(self) -> tuple[float, float] | None:
+        """(T_min, T_max) of a free final time, None for a fixed horizon."""
+        return None if self.ends is None else self.ends.final_time
+
+    @property
+    def n_terminal(self) -> int:
+        """Number of terminal equality constraints ψ(x(T), p) = 0."""
+        return 0 if self.ends is None else self.ends.n_psi
+
+    @property
+    def free_initial(self) -> tuple[int, ...]:
+        """Indices of the states whose initial value is free."""
+        return () if self.ends is None else self.ends.free_initial
+
+    @property
+    def final_bounded(self) -> bool:
+        """True when some final state has a finite bound."""
+        return self.ends is not None and self.ends.final_bounded
+
+    @property
+    def has_endpoint_conditions(self) -> bool:
+        """True when the problem has any endpoint condition beyond x(0) = x0(p) and a free x(T) at a fixed T."""
+        return bool(self.n_terminal or self.free_initial or self.final_bounded or self.free_time)
+
+    def final_state_bounds(self, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """Numeric (lower, upper) bounds of the final state at parameter values `values`, each (nx,).
+
+        Raises
+        ------
+        InputError
+            When a bound is NaN or a lower bound exceeds its upper bound at these values.
+        """
+        lb, ub = (
+            np.asarray(v, dtype=float).ravel() for v in self.functions["final_bounds"](self.parameter_vector(values))
+        )
+        for i, name in enumerate(self.state_names):
+            if math.isnan(lb[i]) or math.isnan(ub[i]):
+                raise InputError(f"`final_state_bounds` of state '{name}' are NaN at these parameter values")
+            if lb[i] > ub[i]:
+                raise InputError(
+                    f"`final_state_bounds` of state '{name}': lower {lb[i]:g} > upper {ub[i]:g} "
+                    "at these parameter values"
+                )
+        return lb, ub
+
+
+#: Keys `Result.endpoint` may hold, written by `Result.to_dict` after ``stages``.
+ENDPOINT_KEYS = (
+    "terminal_constraints", "terminal_multipliers", "free_initial_state", "final_state_bounds",
+    "final_bound_multipliers", "T", "final_time_bounds", "time_multiplier",
+)  # fmt: skip
+
+
+def endpoint_from_dict(data: Mapping[str, Any]) -> dict[str, Any] | None:
+    """`Result.endpoint` from the keys of a serialised result (None when it has none of them)."""
+    if not any(k in data for k in ENDPOINT_KEYS):
+        return None
+    out: dict[str, Any] = {}
+    for key in ENDPOINT_KEYS:
+        if key not in data:
+            continue
+        value = data[key]
+        if key in ("terminal_multipliers", "final_bound_multipliers"):
+            out[key] = json_optional_array(value)
+        elif key == "final_time_bounds":  # an unbounded T_max is written as null
+            out[key] = (
+                None
+                if value is None
+                else np.array([json_float(value[0]), math.inf if value[1] is None else json_float(value[1])])
+            )
+        elif key == "final_state_bounds":
+            out[key] = None if value is None else dict(zip(("lower", "upper"), json_bounds(value)))
+        elif key in ("T", "time_multiplier"):
+            out[key] = None if value is None else json_float(value)
+        else:
+            out[key] = None if value is None else [str(v) for v in value]
+    return out
+
+
+def result_endpoint(problem: Any, values: Mapping[str, float], got: Mapping[str, Any] | None) -> dict[str, Any] | None:
+    """`Result.endpoint`: the endpoint conditions in force and their multipliers (see `ocpstab.Result`)."""
+    if not problem.has_endpoint_conditions:
+        return None
+    got = got or {}
+    ends = problem.ends
+    endpoint: dict[str, Any] = {}
+    if problem.n_terminal:
+        endpoint["terminal_constraints"] = list(ends.psi_labels)
+        nu = got.get("terminal_multipliers")
+        endpoint["terminal_multipliers"] = np.full(problem.n_terminal, np.nan) if nu is None else np.asarray(nu)
+    if problem.free_initial:
+        endpoint["free_initial_state"] = [problem.state_names[i] for i in problem.free_initial]
+    if problem.final_bounded:
+        lo, hi = problem.final_state_bounds(values)
+        endpoint["final_state_bounds"] = {"lower": lo, "upper": hi}
+        mult = got.get("final_bound_multipliers")
+        endpoint["final_bound_multipliers"] = np.full(problem.nx, np.nan) if mult is None else np.asarray(mult)
+    endpoint["T"] = float(values["T"])
+    if problem.free_time:
+        endpoint["final_time_bounds"] = np.array(problem.final_time, dtype=float)
+        endpoint["time_multiplier"] = got.get("time_multiplier", math.nan)
+    return endpoint
+
+
+def direct_endpoint(problem: Any, last: int, w: np.ndarray, lam_g: np.ndarray, lam_x: np.ndarray) -> dict | None:
+    """The endpoint outputs of a direct solve (`ocpstab.methods.base.Outcome.endpoint`), None without conditions.
+
+    ν = λ_g of the ψ rows (the last ones); the final state's bound multipliers λ_x[x_N] (`last` the index of x_N
+    in w); T the last decision variable and its bound multiplier λ_x[T] = −∂ℒ/∂T.
+    """
+    if not problem.has_endpoint_conditions:
+        return None
+    npsi = problem.n_terminal
+    out: dict[str, Any] = {
+        "terminal_multipliers": lam_g[lam_g.size - npsi :].copy(),
+        "final_time": float(w[-1]) if problem.free_time else None,
+    }
+    if problem.final_bounded:
+        out["final_bound_multipliers"] = lam_x[last : last + problem.nx].copy()
+    if problem.free_time:
+        out["time_multiplier"] = float(lam_x[-1])
+    return out

@@ -26,7 +26,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .errors import InputError
-from .scheme import RKScheme, Scheme
+from .scheme import NODES_SUFFIX, RKScheme, Scheme, scheme_from_dict
 
 __all__ = [
     "ERROR_DIGITS",
@@ -252,3 +252,56 @@ def json_array(value: Any, ndim: int = 1) -> np.ndarray:
 def json_optional_array(value: Any, ndim: int = 1) -> np.ndarray | None:
     """`json_array`, or None for null."""
     return None if value is None else json_array(value, ndim)
+
+
+def json_bounds(value: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """(lower, upper) of a serialised ``{"lower", "upper"}`` pair of bound arrays, null read as ∓inf."""
+    if value is None:
+        return None
+    lower = np.array([-math.inf if v is None else float(v) for v in value["lower"]])
+    upper = np.array([math.inf if v is None else float(v) for v in value["upper"]])
+    return lower, upper
+
+
+def json_check_shapes(r: Any) -> None:
+    """Raise ValueError unless the arrays of `r` fit one grid of N steps (N + 1 nodes)."""
+    N, nx, nu = len(r.t) - 1, r.x.shape[1], r.u.shape[1]
+    s = len(r.stages["t"]) // N if r.stages is not None and N else 1  # controls (and multipliers) per step
+    expected = {"x": (N + 1, nx), "u": (N * s, nu), "t_u": (N * s,), "lam": (N + 1, nx), "t_lam": (N + 1,)}
+    if r.multipliers is not None:
+        expected["multipliers"] = (N * s, nx)
+    for name, shape in expected.items():
+        if getattr(r, name).shape != shape:
+            raise ValueError(f"`{name}` must have shape {shape} for t of {N + 1} nodes, got {getattr(r, name).shape}")
+
+
+def json_stage_values(value: Any) -> dict[str, np.ndarray] | None:
+    if value is None:
+        return None
+    return {k: json_array(value[k], 2 if k in ("x", "lam") else 1) for k in ("t", "x", "t_lam", "lam")}
+
+
+def json_closed_form(data: Mapping[str, Any]) -> dict[str, Any] | None:
+    if "exact_error" in data:
+        return {"exact_error": str(data["exact_error"])}
+    if "exact" not in data:
+        return None
+    return {
+        "exact": {k: json_array(v, 2) for k, v in data["exact"].items()},
+        "error_vs_exact": {k: json_float(v) for k, v in data["error_vs_exact"].items()},
+    }
+
+
+def scheme_from_result_dict(data: Mapping[str, Any]) -> Scheme | RKScheme:
+    """The scheme of a result's JSON; its node controls from ``controls`` or, in older files, from its name."""
+    value = dict(data)
+    name = data.get("scheme")
+    if name is not None and not isinstance(name, str):
+        raise InputError(f"key `scheme` must be a scheme's name (a string), got {name!r}")
+    if value.get("controls") is None and value.get("tableau") is not None:
+        state = (name or "").partition("/")[0]
+        value["controls"] = "nodes" if state.endswith(NODES_SUFFIX) else "stages"
+    scheme = scheme_from_dict(value)
+    if name is not None and name != scheme.name:
+        raise InputError(f"key `scheme` is {name!r}, but the scheme its other keys describe is {scheme.name!r}")
+    return scheme

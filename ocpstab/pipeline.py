@@ -36,7 +36,9 @@ from typing import Any
 
 import numpy as np
 
+from ._endpoints import result_endpoint
 from ._format import fmt_count
+from ._parameters import grid as grid
 from ._step import parameter_vector, step_for
 from .closed_form import closed_form_comparison
 from .errors import InputError
@@ -53,7 +55,6 @@ __all__ = [
     "MEMORY_CAP",
     "active_set",
     "check_point",
-    "grid",
     "memory_cap",
     "memory_estimate",
     "solve",
@@ -156,12 +157,9 @@ def _checked(
     steps: int | None = None,
     guess: Any = None,
 ) -> tuple:
-    """The checks of a solve before anything is built, as (problem, method, scheme, values, bounds, N, Δt).
-
-    The problem (a regular control for the indirect method), the method and the scheme it takes, the
-    values and the bounds they give (control and final-state bounds), Δt dividing T or the number of
-    steps (`grid`; the initial guess of a free final time from a guess result), the memory cap.
-    """
+    """The checks of a solve before anything is built, as (problem, method, scheme, values, bounds, N, Δt): the
+    problem (a regular control for the indirect method), the method and its scheme, the values and their control
+    and final-state bounds, Δt or the steps (`grid`; a free T's guess from a guess result), the memory cap."""
     problem = check_problem(problem)
     m = method_for(method)
     scheme = m.check_scheme(as_scheme(scheme))
@@ -189,35 +187,6 @@ def check_point(
 ) -> int:
     """N, once every check `solve` makes before it builds (`_checked`) has passed; else the InputError it raises."""
     return _checked(problem, dt, scheme, params, method, steps)[5]
-
-
-def grid(problem: Problem, values: Mapping[str, float], dt: float | None, steps: int | None) -> tuple[int, float]:
-    """(N, Δt) of a solve from `dt` or `steps` (validated; Δt snapped to T/N, T the horizon or its guess).
-
-    Raises
-    ------
-    InputError
-        When both or neither are given, when a problem with a free final time is given `dt`, or
-        when either is invalid.
-    """
-    if steps is not None:
-        if dt is not None:
-            raise InputError("give either `dt` (--dt) or `steps` (--steps), not both")
-        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_STEPS:
-            raise InputError(f"`steps` (--steps) must be an integer N ≥ 1 (at most {MAX_STEPS:.0e}), got {steps!r}")
-        return int(steps), float(values["T"]) / int(steps)
-    if problem.free_time:
-        lo, hi = problem.final_time
-        raise InputError(
-            f"model '{problem.name}' has a free final time T in [{lo:g}, {hi:g}]: its step Δt = T/N is an "
-            f"unknown, so give the number of steps `steps` (--steps N) instead of `dt` (--dt)"
-            if dt is not None
-            else f"model '{problem.name}' has a free final time: give the number of steps `steps` (--steps N)"
-        )
-    if dt is None:
-        raise InputError("give the time step `dt` (--dt) or the number of steps `steps` (--steps)")
-    N = problem.steps(values, dt)
-    return N, values["T"] / N  # accepted to 1e-9 relative; snapped so that t_N = T exactly
 
 
 def transcribe(
@@ -400,7 +369,7 @@ def _result(
         active=active,
         control_bounds=bounds,
         control_weight=problem.control_weight,
-        endpoint=_endpoint(problem, values, out),
+        endpoint=result_endpoint(problem, values, out.endpoint),
     )
     verdict, reason = dichotomy_verdict(problem, result)
     if verdict is True:
@@ -416,31 +385,6 @@ def _result(
     was = f" (solver outcome: {status.value})" if status is not Status.SUCCESS else ""
     message = f"{out.solver_message}{was}. {flag.explanation} {reason}"
     return replace(result, success=False, status=flag, message=message, stats={**stats, "dichotomy": reason})
-
-
-def _endpoint(problem: Problem, values: Mapping[str, float], out: Outcome) -> dict[str, Any] | None:
-    """`Result.endpoint`: the endpoint conditions in force and their multipliers (see `ocpstab.Result`)."""
-    if not problem.has_endpoint_conditions:
-        return None
-    got = out.endpoint or {}
-    ends = problem.ends
-    endpoint: dict[str, Any] = {}
-    if problem.n_terminal:
-        endpoint["terminal_constraints"] = list(ends.psi_labels)
-        nu = got.get("terminal_multipliers")
-        endpoint["terminal_multipliers"] = np.full(problem.n_terminal, np.nan) if nu is None else np.asarray(nu)
-    if problem.free_initial:
-        endpoint["free_initial_state"] = [problem.state_names[i] for i in problem.free_initial]
-    if problem.final_bounded:
-        lo, hi = problem.final_state_bounds(values)
-        endpoint["final_state_bounds"] = {"lower": lo, "upper": hi}
-        mult = got.get("final_bound_multipliers")
-        endpoint["final_bound_multipliers"] = np.full(problem.nx, np.nan) if mult is None else np.asarray(mult)
-    endpoint["T"] = float(values["T"])
-    if problem.free_time:
-        endpoint["final_time_bounds"] = np.array(problem.final_time, dtype=float)
-        endpoint["time_multiplier"] = got.get("time_multiplier", math.nan)
-    return endpoint
 
 
 def _stages(pairing: Scheme | RKScheme, t: np.ndarray, dt: float, stages: dict | None) -> dict | None:

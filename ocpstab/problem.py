@@ -17,79 +17,20 @@ import numpy as np
 
 from ._define import check_bound_values, check_free, column_of_symbols, expression
 from ._define import control_bounds as control_bounds_of
-from ._endpoints import Endpoints, endpoints
-from ._format import fmt_value
+from ._endpoints import Endpoints, EndpointViews, endpoints
+from ._parameters import MAX_STEPS, Parameter, check_default, check_dt, nearest_steps, parse_parameters, quadratic_cost
 from .errors import InputError, ModelError
 
 __all__ = ["MAX_STEPS", "Parameter", "Problem", "check_problem", "quadratic_cost"]
 
-#: Largest number of steps N = T/Δt a transcription accepts.
-MAX_STEPS = 10_000_000
 
 #: Signature of a closed-form solution: ``exact(t, values) -> {"x", "u", "lam"}``,
 #: each an array of shape ``(len(t), n)``.
 ExactSolution = Callable[[np.ndarray, Mapping[str, float]], Mapping[str, np.ndarray]]
 
 
-@dataclass(frozen=True)
-class Parameter:
-    """A named model parameter with its default value.
-
-    Parameters
-    ----------
-    name : str
-        Name used by ``--set NAME=VALUE`` and in results.
-    default : float
-        Value used when the caller gives none.
-    description : str
-        What the parameter means, shown by ``ocpstab models``.
-    positive : bool
-        If true, values ≤ 0 are rejected.
-    """
-
-    name: str
-    default: float
-    description: str = ""
-    positive: bool = False
-
-    def check(self, value: object, model: str) -> float:
-        """Validate one value of this parameter and return it as a float."""
-        if isinstance(value, bool) or not isinstance(value, numbers.Real):
-            raise InputError(f"parameter `{self.name}` of model '{model}' must be a real number, got {value!r}")
-        v = float(value)
-        if not math.isfinite(v):
-            raise InputError(f"parameter `{self.name}` of model '{model}' must be finite, got {value!r}")
-        if self.positive and v <= 0.0:
-            raise InputError(f"parameter `{self.name}` of model '{model}' must be > 0, got {v:g}")
-        return v
-
-
-def quadratic_cost(x: ca.SX, u: ca.SX, R: Any, Q: Any, x_target: Any, alpha: ca.SX | float) -> ca.SX:
-    """The running cost of the paper's Eq. 2: ½ (x − x_t)ᵀ R (x − x_t) + α/2 uᵀ Q u.
-
-    Parameters
-    ----------
-    x, u : casadi.SX
-        State and control symbols (column vectors).
-    R, Q : array_like
-        Output and input weight matrices, shapes (nx, nx) and (nu, nu).
-    x_target : array_like or casadi.SX
-        Target state x_t, shape (nx,).
-    alpha : casadi.SX or float
-        Control weight α.
-    """
-    R = ca.DM(R) if not isinstance(R, (ca.SX, ca.MX)) else R
-    Q = ca.DM(Q) if not isinstance(Q, (ca.SX, ca.MX)) else Q
-    if R.shape != (x.numel(), x.numel()):
-        raise ModelError(f"`R` must have shape ({x.numel()}, {x.numel()}), got {R.shape}")
-    if Q.shape != (u.numel(), u.numel()):
-        raise ModelError(f"`Q` must have shape ({u.numel()}, {u.numel()}), got {Q.shape}")
-    e = x - ca.vec(ca.SX(x_target) if not isinstance(x_target, ca.SX) else x_target)
-    return 0.5 * ca.mtimes([e.T, R, e]) + 0.5 * alpha * ca.mtimes([u.T, Q, u])
-
-
 @dataclass(frozen=True, eq=False)
-class Problem:
+class Problem(EndpointViews):
     """A continuous optimal control problem written with CasADi SX symbols.
 
     Minimise φ₀(x(0), p) + ∫₀ᵀ L(x, u, p) dt + φ(x(T), p) subject to ẋ = f(x, u, p), x(0) = x0(p) on
@@ -256,36 +197,7 @@ class Problem:
         u = column_of_symbols(controls, "controls")
         nx = x.numel()
 
-        symbols: list[ca.SX] = []
-        params: list[Parameter] = []
-        if isinstance(parameters, (str, bytes)) or not isinstance(parameters, Sequence):
-            raise ModelError("`parameters` must be a sequence of (symbol, default[, description]) tuples")
-        for i, entry in enumerate(parameters):
-            if isinstance(entry, tuple) and 2 <= len(entry) <= 4 and isinstance(entry[0], ca.SX):
-                sym = entry[0]
-                if not (sym.numel() == 1 and sym.is_valid_input()):
-                    raise ModelError(f"`parameters[{i}]`: the symbol must be one scalar casadi.SX.sym")
-                pname = sym.name()
-                rest = entry[1:]
-                try:
-                    if isinstance(rest[0], bool):
-                        raise TypeError
-                    default = float(rest[0])
-                except (TypeError, ValueError):
-                    raise ModelError(
-                        f"`parameters[{i}]` ({pname}): default must be a number, got {rest[0]!r}"
-                    ) from None
-                desc = str(rest[1]) if len(rest) > 1 else ""
-                positive = bool(rest[2]) if len(rest) > 2 else False
-                par = Parameter(pname, default, desc, positive)
-            else:
-                raise ModelError(
-                    f"`parameters[{i}]` must be a tuple (casadi.SX.sym symbol, default[, description"
-                    f"[, positive]]), got {entry!r}"
-                )
-            _check_default(par, name)
-            symbols.append(sym)
-            params.append(par)
+        symbols, params = parse_parameters(parameters, name)
 
         names = [q.name for q in params]
         dup = sorted({n for n in names if names.count(n) > 1})
@@ -312,7 +224,7 @@ class Problem:
             if par.name in ("alpha", "T") and not par.positive:
                 params[params.index(par)] = Parameter(par.name, par.default, par.description, True)
         for par in params:
-            _check_default(par, name)
+            check_default(par, name)
         p = ca.vertcat(*symbols)
         state_names = tuple(str(s) for s in ca.vertsplit(x))
         control_names = tuple(str(s) for s in ca.vertsplit(u))
@@ -481,57 +393,6 @@ class Problem:
         return self.linear_quadratic and not self.has_bounds and not self.final_bounded and not self.free_time
 
     @property
-    def free_time(self) -> bool:
-        """True when the final time T is an unknown in `final_time` (T_min, T_max)."""
-        return self.ends is not None and self.ends.final_time is not None
-
-    @property
-    def final_time(self) -> tuple[float, float] | None:
-        """(T_min, T_max) of a free final time, None for a fixed horizon."""
-        return None if self.ends is None else self.ends.final_time
-
-    @property
-    def n_terminal(self) -> int:
-        """Number of terminal equality constraints ψ(x(T), p) = 0."""
-        return 0 if self.ends is None else self.ends.n_psi
-
-    @property
-    def free_initial(self) -> tuple[int, ...]:
-        """Indices of the states whose initial value is free."""
-        return () if self.ends is None else self.ends.free_initial
-
-    @property
-    def final_bounded(self) -> bool:
-        """True when some final state has a finite bound."""
-        return self.ends is not None and self.ends.final_bounded
-
-    @property
-    def has_endpoint_conditions(self) -> bool:
-        """True when the problem has any endpoint condition beyond x(0) = x0(p) and a free x(T) at a fixed T."""
-        return bool(self.n_terminal or self.free_initial or self.final_bounded or self.free_time)
-
-    def final_state_bounds(self, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
-        """Numeric (lower, upper) bounds of the final state at parameter values `values`, each (nx,).
-
-        Raises
-        ------
-        InputError
-            When a bound is NaN or a lower bound exceeds its upper bound at these values.
-        """
-        lb, ub = (
-            np.asarray(v, dtype=float).ravel() for v in self.functions["final_bounds"](self.parameter_vector(values))
-        )
-        for i, name in enumerate(self.state_names):
-            if math.isnan(lb[i]) or math.isnan(ub[i]):
-                raise InputError(f"`final_state_bounds` of state '{name}' are NaN at these parameter values")
-            if lb[i] > ub[i]:
-                raise InputError(
-                    f"`final_state_bounds` of state '{name}': lower {lb[i]:g} > upper {ub[i]:g} "
-                    "at these parameter values"
-                )
-        return lb, ub
-
-    @property
     def has_bounds(self) -> bool:
         """True when some control has a bound that is not ±∞ (decided once, in `define`)."""
         return self.bounded
@@ -603,36 +464,9 @@ class Problem:
         if N < 1 or abs(ratio - N) > 1e-9 * max(1.0, ratio):
             raise InputError(
                 f"`dt` = {dt:.12g} must divide the horizon T = {T:.12g} into an integer number of steps "
-                f"(T/dt = {ratio:.12g}); nearest: {_nearest_steps(T, ratio)}"
+                f"(T/dt = {ratio:.12g}); nearest: {nearest_steps(T, ratio)}"
             )
         return N
-
-
-def _nearest_steps(T: float, ratio: float) -> str:
-    """The time steps T/N nearest to T/ratio, as ``"0.3030303030 (N = 33) or 0.2941176471 (N = 34)"``.
-
-    Each is written with 10 significant digits, which divide T to within 5e-10 relative (inside
-    the 1e-9 `Problem.steps` accepts), so it can be given back as it is printed.
-    """
-    counts = sorted({max(1, math.floor(ratio)), max(1, math.ceil(ratio))})
-    return " or ".join(f"{fmt_value(T / n)} (N = {n})" for n in counts)
-
-
-def _check_default(par: Parameter, model: str) -> None:
-    try:
-        par.check(par.default, model)
-    except InputError as exc:
-        raise ModelError(f"default of {exc}") from None
-
-
-def check_dt(dt: object) -> float:
-    """Validate a time step Δt > 0 and return it as a float."""
-    if isinstance(dt, bool) or not isinstance(dt, numbers.Real):
-        raise InputError(f"`dt` must be a positive number, got {dt!r}")
-    value = float(dt)
-    if not math.isfinite(value) or value <= 0.0:
-        raise InputError(f"`dt` must be a positive finite number, got {dt!r}")
-    return value
 
 
 def check_problem(problem: object, argument: str = "problem") -> Problem:

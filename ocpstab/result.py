@@ -14,11 +14,12 @@ from typing import Any
 import numpy as np
 
 from . import _format as read
+from ._endpoints import ENDPOINT_KEYS, endpoint_from_dict
 from ._format import Summarised, fmt_error, fmt_seconds, fmt_value, html_table, jsonable
 from ._named import problem_of
 from ._values import results_close, results_equal
 from .errors import InputError, OcpstabError
-from .scheme import RKScheme, Scheme, scheme_from_dict, scheme_from_result_dict, tableau_dict
+from .scheme import RKScheme, Scheme, scheme_from_dict, tableau_dict
 
 __all__ = ["Result", "SolveFailed", "Status", "jsonable"]
 
@@ -145,13 +146,9 @@ class Result(Summarised):
     control_weight : str or None
         The parameter that weighs the control (`alpha` reads it); None for a model without one.
     endpoint : dict or None
-        For a problem with endpoint conditions (`ENDPOINT_KEYS`, each also a key of `to_dict`):
-        ``terminal_constraints`` (one label per ψ), ``terminal_multipliers`` ν (n_psi,) with
-        λ_N = ∇ₓ(φ + νᵀψ)(x_N) (plus the final-state bound multipliers), ``free_initial_state``
-        (names), ``final_state_bounds`` {``lower``, ``upper``} and ``final_bound_multipliers``
-        (nx; λ_N − ∇ₓ(φ + νᵀψ), zero inside the bounds), ``T`` (the final time: solved when free)
-        with ``final_time_bounds`` [T_min, T_max] and ``time_multiplier`` (−∂ℒ/∂T, zero inside
-        them) for a free final time.  None for a problem with x(0) fixed and x(T) free.
+        For a problem with endpoint conditions, the keys `ocpstab._endpoints.ENDPOINT_KEYS` (each also a
+        key of `to_dict`; docs/guide/endpoints.md): ν with λ_N = ∇ₓ(φ + νᵀψ), the final-state bound
+        multipliers, T (solved when free) with its bounds and multiplier −∂ℒ/∂T.  None otherwise.
     total_s : float
         Seconds the whole `ocpstab.solve` call took: validation, build, solve, the status and
         dichotomy checks and the closed form (NaN for a result not made by `ocpstab.solve`).
@@ -439,7 +436,7 @@ class Result(Summarised):
                 solve_s=read.json_number(timing, "solve_s", "timing"),
                 total_s=read.json_number(timing, "total_s", "timing") if "total_s" in timing else math.nan,
                 method=read.json_text(data, "method"),
-                scheme=scheme_from_result_dict(data),
+                scheme=read.scheme_from_result_dict(data),
                 params={
                     str(k): read.json_number(data["params"], k, "params") for k in read.json_object(data, "params")
                 },
@@ -451,51 +448,18 @@ class Result(Summarised):
                 pairing=_scheme(data.get("pairing")),
                 bound_multipliers=read.json_optional_array(data.get("bound_multipliers"), 2),
                 active=None if data.get("active") is None else np.asarray(data["active"], dtype=np.int8),
-                control_bounds=_bounds(data.get("control_bounds")),
-                closed_form=_closed_form(data),
-                stages=_stage_values(data.get("stages")),
+                control_bounds=read.json_bounds(data.get("control_bounds")),
+                closed_form=read.json_closed_form(data),
+                stages=read.json_stage_values(data.get("stages")),
                 control_weight=data.get("control_weight", "alpha"),
-                endpoint=_endpoint(data),
+                endpoint=endpoint_from_dict(data),
             )
-            _check_shapes(result)
+            read.json_check_shapes(result)
             return result
         except (TypeError, ValueError, KeyError, AttributeError) as exc:
             if isinstance(exc, InputError):
                 raise InputError(f"{where}: {exc}") from None
             raise InputError(f"{where} is not a well-formed result: {type(exc).__name__}: {exc}") from None
-
-
-#: Keys `Result.endpoint` may hold, written by `Result.to_dict` after ``stages``.
-ENDPOINT_KEYS = (
-    "terminal_constraints", "terminal_multipliers", "free_initial_state", "final_state_bounds",
-    "final_bound_multipliers", "T", "final_time_bounds", "time_multiplier",
-)  # fmt: skip
-
-
-def _endpoint(data: Mapping[str, Any]) -> dict[str, Any] | None:
-    """`Result.endpoint` from the keys of a serialised result (None when it has none of them)."""
-    if not any(k in data for k in ENDPOINT_KEYS):
-        return None
-    out: dict[str, Any] = {}
-    for key in ENDPOINT_KEYS:
-        if key not in data:
-            continue
-        value = data[key]
-        if key in ("terminal_multipliers", "final_bound_multipliers"):
-            out[key] = read.json_optional_array(value)
-        elif key == "final_time_bounds":  # an unbounded T_max is written as null
-            out[key] = (
-                None
-                if value is None
-                else np.array([read.json_float(value[0]), math.inf if value[1] is None else value[1]])
-            )
-        elif key == "final_state_bounds":
-            out[key] = None if value is None else dict(zip(("lower", "upper"), _bounds(value)))
-        elif key in ("T", "time_multiplier"):
-            out[key] = None if value is None else read.json_float(value)
-        else:
-            out[key] = None if value is None else [str(v) for v in value]
-    return out
 
 
 #: Keys `Result.closed_form` may hold, written last by `Result.to_dict`.
@@ -505,18 +469,6 @@ _REQUIRED = (
     "model", "method", "tau", "tau_costate", "dt", "params", "t", "x", "u", "t_u", "lam", "t_lam", "cost",
     "success", "status", "message", "iterations", "residual", "timing",
 )  # fmt: skip
-
-
-def _check_shapes(r: Result) -> None:
-    """Raise ValueError unless the arrays of `r` fit one grid of N steps (N + 1 nodes)."""
-    N, nx, nu = len(r.t) - 1, r.x.shape[1], r.u.shape[1]
-    s = len(r.stages["t"]) // N if r.stages is not None and N else 1  # controls (and multipliers) per step
-    expected = {"x": (N + 1, nx), "u": (N * s, nu), "t_u": (N * s,), "lam": (N + 1, nx), "t_lam": (N + 1,)}
-    if r.multipliers is not None:
-        expected["multipliers"] = (N * s, nx)
-    for name, shape in expected.items():
-        if getattr(r, name).shape != shape:
-            raise ValueError(f"`{name}` must have shape {shape} for t of {N + 1} nodes, got {getattr(r, name).shape}")
 
 
 def _status(data: Mapping[str, Any]) -> tuple[Status, bool]:
@@ -539,31 +491,6 @@ def _status(data: Mapping[str, Any]) -> tuple[Status, bool]:
 
 def _scheme(value: Any) -> Scheme | RKScheme | None:
     return None if value is None else scheme_from_dict(value)
-
-
-def _stage_values(value: Any) -> dict[str, np.ndarray] | None:
-    if value is None:
-        return None
-    return {k: read.json_array(value[k], 2 if k in ("x", "lam") else 1) for k in ("t", "x", "t_lam", "lam")}
-
-
-def _bounds(value: Any) -> tuple[np.ndarray, np.ndarray] | None:
-    if value is None:
-        return None
-    lower = np.array([-math.inf if v is None else float(v) for v in value["lower"]])
-    upper = np.array([math.inf if v is None else float(v) for v in value["upper"]])
-    return lower, upper
-
-
-def _closed_form(data: Mapping[str, Any]) -> dict[str, Any] | None:
-    if "exact_error" in data:
-        return {"exact_error": str(data["exact_error"])}
-    if "exact" not in data:
-        return None
-    return {
-        "exact": {k: read.json_array(v, 2) for k, v in data["exact"].items()},
-        "error_vs_exact": {k: read.json_float(v) for k, v in data["error_vs_exact"].items()},
-    }
 
 
 def closed_form_drawable(result: Result, problem: Any) -> bool:

@@ -15,7 +15,6 @@ from __future__ import annotations
 import functools
 import math
 import numbers
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,7 +34,6 @@ __all__ = [
     "as_scheme",
     "as_tau_scheme",
     "scheme_from_dict",
-    "scheme_from_result_dict",
     "tableau_dict",
 ]
 
@@ -422,21 +420,6 @@ def scheme_from_dict(value: Any) -> Scheme | RKScheme:
 
     costate = read(tab["costate"]) if tab.get("costate") is not None else None
     return RKScheme(read(tab), costate, value.get("controls") or "stages")
-
-
-def scheme_from_result_dict(data: Mapping[str, Any]) -> Scheme | RKScheme:
-    """The scheme of a result's JSON; its node controls from ``controls`` or, in older files, from its name."""
-    value = dict(data)
-    name = data.get("scheme")
-    if name is not None and not isinstance(name, str):
-        raise InputError(f"key `scheme` must be a scheme's name (a string), got {name!r}")
-    if value.get("controls") is None and value.get("tableau") is not None:
-        state = (name or "").partition("/")[0]
-        value["controls"] = "nodes" if state.endswith(NODES_SUFFIX) else "stages"
-    scheme = scheme_from_dict(value)
-    if name is not None and name != scheme.name:
-        raise InputError(f"key `scheme` is {name!r}, but the scheme its other keys describe is {scheme.name!r}")
-    return scheme
 
 
 def as_scheme(scheme: Scheme | RKScheme | float | str) -> Scheme | RKScheme:

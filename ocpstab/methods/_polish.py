@@ -93,3 +93,20 @@ def polish(tr: Any, P, w, lam_g, lam_x, lbx, ubx, rounds: int = 6, budget: float
         state = np.where(above, 1, np.where(below, -1, np.where(wrong, 0, state)))
         x0, g0, m0 = np.clip(w2, lbx, ubx), lam_g2, lam_x2
     return done(f"discarded: no KKT point in {rounds} re-solves")
+
+
+def bound_residual(u: np.ndarray, lam_x: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
+    """Primal violation of the control bounds and violated complementarity of their multipliers.
+
+    λ_x > 0 is allowed only at the upper bound and λ_x < 0 only at the lower one: the measure is
+    max(lb − u, u − ub, λ⁺ (ub − u), λ⁻ (u − lb)) over the finite bounds, λ± the positive and negative parts.
+    """
+    up, low = np.maximum(lam_x, 0.0), np.maximum(-lam_x, 0.0)
+    with np.errstate(invalid="ignore"):
+        terms = [
+            np.where(np.isfinite(lb), lb - u, -np.inf),
+            np.where(np.isfinite(ub), u - ub, -np.inf),
+            np.where(np.isfinite(ub), up * (ub - u), up),
+            np.where(np.isfinite(lb), low * (u - lb), low),
+        ]
+    return float(max(0.0, *(np.max(t, initial=0.0) for t in terms)))

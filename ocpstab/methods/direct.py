@@ -87,6 +87,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .._endpoints import direct_endpoint
 from .._step import (
     TAU_STEP,
     Layout,
@@ -104,7 +105,7 @@ from ..scheme import RKScheme, Scheme, as_scheme
 from ._derivatives import derivative_functions
 from ._interrupt import solver_call
 from ._ipopt import DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, validate_ipopt_options
-from ._polish import POLISH_MAX_ITER, per_control, polish, polish_budget
+from ._polish import POLISH_MAX_ITER, bound_residual, per_control, polish, polish_budget
 from .base import Method, Outcome, Start, check_tol
 
 __all__ = ["DEFAULT_IPOPT_OPTIONS", "POLISH_MAX_ITER", "Direct", "DirectTranscription"]
@@ -180,8 +181,8 @@ class DirectTranscription:
     @property
     def n_constraints(self) -> int:
         """Number of equality constraints: the fixed initial states, N × (constraints per step), the ψ's."""
-        problem = self.problem
-        return len(fixed_initial(problem)) + self.N * self.step.n_constraints(problem) + problem.n_terminal
+        p = self.problem
+        return len(fixed_initial(p)) + self.N * self.step.n_constraints(p) + p.n_terminal
 
     def bounds(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """(lbx, ubx) of the decision variables at P (controls, final state, free T), None where nothing is bounded."""
@@ -191,9 +192,8 @@ class DirectTranscription:
         p = np.asarray(model_parameters(problem, np.asarray(P, dtype=float)), dtype=float)
         lbx, ubx = np.full(self.size, -np.inf), np.full(self.size, np.inf)
         if problem.has_bounds:
-            lb, ub = (np.asarray(b, dtype=float).ravel() for b in problem.functions["bounds"](p))
-            lbx[self.control_index] = lb
-            ubx[self.control_index] = ub
+            bounds = problem.functions["bounds"](p)
+            lbx[self.control_index], ubx[self.control_index] = (np.asarray(b, dtype=float).ravel() for b in bounds)
         if problem.final_bounded:
             last = self.layout.last_node
             lo, hi = (np.asarray(b, dtype=float).ravel() for b in problem.functions["final_bounds"](p))
@@ -391,9 +391,7 @@ class Direct(Method):
             return w0, None
         mu = tr.step.warm_multipliers(problem, P, start.lam, start.multipliers)
         nu = np.zeros(problem.n_terminal) if start.terminal_multipliers is None else start.terminal_multipliers
-        lam_g = np.concatenate(
-            [-start.lam[0][fixed_initial(problem)], -np.asarray(mu, dtype=float).ravel(), np.ravel(nu)]
-        )
+        lam_g = np.concatenate([-start.lam[0][fixed_initial(problem)], -np.ravel(mu), np.ravel(nu)])
         return w0, (lam_g if np.all(np.isfinite(lam_g)) else None)
 
     def run(self, tr: DirectTranscription, P: np.ndarray, start: Start, scheme: Scheme | RKScheme) -> Outcome:
@@ -443,7 +441,7 @@ class Direct(Method):
             viol = float(np.max(np.abs(np.asarray(g)), initial=0.0))
             dual = float(np.max(np.abs(np.asarray(grad)), initial=0.0))
             if bounded:
-                viol = max(viol, _bound_residual(w, lam_x, lbx, ubx))
+                viol = max(viol, bound_residual(w, lam_x, lbx, ubx))
             lam = np.asarray(tr.nodal(w, lam_g, lam_x, P)).T.reshape(N + 1, nx)
             scale = max(1.0, float(np.max(np.abs(w), initial=0.0)), float(np.max(np.abs(lam_g), initial=0.0)))
         else:
@@ -452,21 +450,10 @@ class Direct(Method):
             scale = 1.0
         x, u, stage_x = tr.parts(w)
         fixed = fixed_initial(problem)
-        n0, npsi = len(fixed), problem.n_terminal
-        mult = -lam_g[n0 : lam_g.size - npsi].reshape(N, -1)
-        lam0_multiplier = lam[0].copy()
-        lam0_multiplier[fixed] = -lam_g[:n0]
-        endpoint = None
-        if problem.has_endpoint_conditions:
-            last = tr.layout.last_node
-            endpoint = {
-                "terminal_multipliers": lam_g[lam_g.size - npsi :].copy(),
-                "final_time": float(w[-1]) if problem.free_time else None,
-            }
-            if problem.final_bounded:
-                endpoint["final_bound_multipliers"] = lam_x[last : last + nx].copy()
-            if problem.free_time:
-                endpoint["time_multiplier"] = float(lam_x[-1])
+        mult = -lam_g[len(fixed) : lam_g.size - problem.n_terminal].reshape(N, -1)
+        lam0_multiplier = lam[0].copy()  # −λ_g of g_0 on the fixed states; the nodal λ_0 on the free ones
+        lam0_multiplier[fixed] = -lam_g[: len(fixed)]
+        endpoint = direct_endpoint(problem, tr.layout.last_node, w, lam_g, lam_x)
         nu_bound = None
         if problem.has_bounds:
             # ν = λ_x[u]/(Δt b_i) = −∇ᵤH at the control (no Δt factor; b = 1 for a τ-scheme)
@@ -511,20 +498,3 @@ def _control_index(problem: Problem, layout: Layout, step: Step) -> np.ndarray:
     if step.shared_controls:
         return step.control_index(problem, layout)
     return (layout.window_offsets()[:, None, None] + step.control_offsets(problem)[None]).reshape(-1, problem.nu)
-
-
-def _bound_residual(u: np.ndarray, lam_x: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
-    """Primal violation of the control bounds and violated complementarity of their multipliers.
-
-    λ_x > 0 is allowed only at the upper bound and λ_x < 0 only at the lower one: the measure is
-    max(lb − u, u − ub, λ⁺ (ub − u), λ⁻ (u − lb)) over the finite bounds, λ± the positive and negative parts.
-    """
-    up, low = np.maximum(lam_x, 0.0), np.maximum(-lam_x, 0.0)
-    with np.errstate(invalid="ignore"):
-        terms = [
-            np.where(np.isfinite(lb), lb - u, -np.inf),
-            np.where(np.isfinite(ub), u - ub, -np.inf),
-            np.where(np.isfinite(ub), up * (ub - u), up),
-            np.where(np.isfinite(lb), low * (u - lb), low),
-        ]
-    return float(max(0.0, *(np.max(t, initial=0.0) for t in terms)))
