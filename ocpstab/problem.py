@@ -363,6 +363,18 @@ class Problem(EndpointViews):
                 "(method='direct', whose solve does not judge the dichotomy of such a problem)"
             )
 
+    def swept_parameter(self, parameter: object, what: str) -> str:
+        """The parameter an α analysis varies: `parameter` (a declared parameter other than T) or the control weight."""
+        if parameter is None:
+            return self.require_control_weight(what)
+        if not isinstance(parameter, str) or parameter not in self.parameter_names or parameter == "T":
+            raise InputError(
+                f"`parameter` (--parameter) of {what} must name a parameter of model '{self.name}' other than T, "
+                f"got {parameter!r}; "
+                f"parameters: {', '.join(n for n in self.parameter_names if n != 'T')}"
+            )
+        return parameter
+
     def require_control_weight(self, what: str) -> str:
         """The name of the control-weight parameter, or an InputError saying that `what` varies one."""
         if self.control_weight is None:

@@ -377,3 +377,16 @@ def test_plots_mark_fixed_ends_and_name_a_free_final_time():
     title = fig._suptitle.get_text()
     assert "T = 1.80" in title and "(free)" in title and "nan" not in title
     matplotlib.pyplot.close(fig)
+
+
+def test_an_onset_searches_any_parameter_and_names_it():
+    """The jellyfish's MP onset in its mass m at α = 0.01, Δt = 0.1: oscillatory below m = sqrt((Δt²/α + b²Δt²)/4)."""
+    on = ocpstab.onset.observed_onset(
+        load_model("jellyfish"), 0.1, scheme="MP", params={"alpha": 1e-2}, alpha_range=(0.1, 100.0), parameter="m"
+    )
+    closed = math.sqrt((0.1**2 / 1e-2 + 0.1**2) / 4)
+    assert on.parameter == "m" and on.to_dict()["parameter"] == "m"
+    assert on.theory_alpha == pytest.approx(closed, rel=1e-9)
+    assert on.observed_alpha == pytest.approx(closed, rel=5e-3)
+    with pytest.raises(InputError, match="other than T"):
+        ocpstab.onset.observed_onset(load_model("jellyfish"), 0.1, parameter="T")

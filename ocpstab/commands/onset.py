@@ -60,6 +60,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the alpha interval searched, 0 < LO < HI (default: %(default)s)",
     )
     p.add_argument(
+        "--parameter",
+        default=None,
+        metavar="NAME",
+        help="the parameter searched instead of the control weight: any parameter of the model but T, positive "
+        "over --alpha-range (default: the model's control weight, alpha)",
+    )
+    p.add_argument(
         "--rtol",
         type=finite_float,
         default=1e-3,
@@ -72,7 +79,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..oscillation import observed_onset
 
-    point = resolve_point(args, swept={"alpha": "--alpha-range LO:HI"})
+    point = resolve_point(args, swept={args.parameter or "alpha": "--alpha-range LO:HI"})
     check_outputs(args)
     lo, hi = parse_alpha_range(args.alpha_range)
     scheme = direct_scheme(args, point.scheme) if args.method == "direct" else point.scheme
@@ -85,8 +92,9 @@ def run(args: argparse.Namespace) -> int:
             params=point.values,
             alpha_range=(lo, hi),
             rtol=args.rtol,
+            parameter=args.parameter,
         )
-    params = {k: v for k, v in point.values.items() if k != point.problem.control_weight}
+    params = {k: v for k, v in point.values.items() if k != onset.parameter}
     payload = {"model": point.problem.name, **onset.to_dict(), "params": params}
     if args.json is not None:
         write_files([(args.json, render_json(payload), "--json")])
@@ -94,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
         say(
             args,
             f"{point.problem.name} {args.method} {scheme.name} dt={fmt_value(point.dt)}: observed onset "
+            f"{'' if onset.parameter == 'alpha' else f'in {onset.parameter} '}"
             f"{fmt_value(onset.observed_alpha)}, theory {fmt_value(onset.theory_alpha)}, "
             f"bracket {fmt_values(onset.bracket)} ({onset.note})",
         )

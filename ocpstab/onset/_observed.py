@@ -51,6 +51,8 @@ class ObservedOnset:
     solver : str
         What solved the points.
     note : str
+    parameter : str
+        The parameter the α of every field above stands for (the model's control weight by default).
     """
 
     observed_alpha: float | None
@@ -64,6 +66,7 @@ class ObservedOnset:
     failed: tuple[float, ...]
     solver: str
     note: str
+    parameter: str = "alpha"
 
     @property
     def relative_error(self) -> float | None:
@@ -88,6 +91,7 @@ class ObservedOnset:
             "failed": list(self.failed),
             "solver": self.solver,
             "note": self.note,
+            "parameter": self.parameter,
         }
 
 
@@ -95,9 +99,15 @@ Solve = Callable[[float, float], Result]
 
 
 def resolve_solve(
-    problem: Problem, method: str | Method, scheme: Scheme | float | str, values: Mapping[str, object]
+    problem: Problem,
+    method: str | Method,
+    scheme: Scheme | float | str,
+    values: Mapping[str, object],
+    parameter: str | None = None,
 ) -> tuple[Solve, str]:
     """A ``solve(dt, alpha) -> Result`` for a method (name or object), and a description of it.
+
+    ``alpha`` is the value of `parameter` (default: the model's control weight).
 
     Every solve goes through `ocpstab.solve` with the method and `scheme`.  A nonlinear problem
     is warm-started from the previous successful point of the same Δt.
@@ -110,7 +120,7 @@ def resolve_solve(
         r = last.get(dt)
         return r if (r is not None and r.success and not problem.is_linear_quadratic) else None
 
-    weight = problem.require_control_weight("the observed onset")
+    weight = problem.swept_parameter(parameter, "the observed onset")
 
     def solve(dt: float, alpha: float) -> Result:
         r = run_solve(problem, dt, scheme, {**values, weight: alpha}, method=m, guess=warm(dt))
@@ -139,6 +149,7 @@ def observed_onset(
     noise_rtol: float = NOISE_RTOL,
     theory: bool = True,
     confirm: int = 2,
+    parameter: str | None = None,
 ) -> ObservedOnset:
     """Find the α below which computed solutions oscillate, by bisection in log α.
 
@@ -176,6 +187,9 @@ def observed_onset(
         An oscillatory scan point is taken as the onset only if none of the next `confirm`
         scan points below it is a successful non-oscillatory solve (a real onset persists as
         α falls); isolated oscillatory points are skipped and named in the note.
+    parameter : str, optional
+        The parameter "α" stands for: any parameter of the model but T (positive over
+        `alpha_range`); default the model's control weight.  The result names it.
 
     Returns
     -------
@@ -202,11 +216,14 @@ def observed_onset(
     values = problem.values(params)
     problem.steps(values, dt)
     m = method_for(method)
+    if solve is None or parameter is not None:
+        weight = problem.swept_parameter(parameter, "the observed onset")
+    else:  # a solve of the caller's own: α is whatever it makes of it
+        weight = problem.control_weight
     if solve is None:
-        weight = problem.require_control_weight("the observed onset")
         for alpha in (hi, lo):  # what a solve of the search would refuse, before the theory and the first solve
             check_point(problem, dt, scheme, {**values, weight: alpha}, method=m)
-        solve, solver = resolve_solve(problem, m, scheme, values)
+        solve, solver = resolve_solve(problem, m, scheme, values, weight)
     elif not callable(solve):
         raise InputError(f"`solve` must be a callable (dt, alpha) -> Result, got {type(solve).__name__}")
     else:
@@ -218,7 +235,7 @@ def observed_onset(
     no_theory = theory_note = ""
     if theory and problem.is_linear_quadratic:
         try:
-            found_theory = theoretical_onset(problem, dt, pairing, values, alpha_range=(lo, hi))
+            found_theory = theoretical_onset(problem, dt, pairing, values, alpha_range=(lo, hi), parameter=weight)
             theory_alpha = found_theory.alpha
             if found_theory.kind == "always":
                 theory_note = f"; theory: oscillatory at the top of the range already (alpha = {hi:g}), no threshold"
@@ -256,7 +273,7 @@ def observed_onset(
     elif found.kind == "no_upper":
         note = f"oscillatory at alpha = {found.lower:g}, and no successful non-oscillatory solve above it"
     else:
-        note = "bisection in log alpha"
+        note = f"bisection in log {weight or 'alpha'}"
     if found.isolated:
         note += f"; skipped isolated oscillatory alpha(s) {_alphas(found.isolated)} (not persistent below)"
     if found.stopped_at is not None:
@@ -272,5 +289,6 @@ def observed_onset(
         note += "; theory from the direct KKT recurrence (node controls have no one-step transfer matrix)"
     bracket = (found.lower, found.upper) if found.kind == "crossing" else None
     return ObservedOnset(
-        found.alpha, theory_alpha, bracket, (lo, hi), m.name, scheme, float(dt), found.probes, failed, solver, note
-    )
+        found.alpha, theory_alpha, bracket, (lo, hi), m.name, scheme, float(dt), found.probes, failed, solver, note,
+        weight or problem.control_weight or "alpha",
+    )  # fmt: skip

@@ -66,6 +66,7 @@ def theoretical_onset(
     alpha_range: tuple[float, float] = (1e-8, 1e4),
     scan_factor: float = 10**0.25,
     rtol: float = 1e-12,
+    parameter: str | None = None,
 ) -> TheoreticalOnset:
     """The theoretical oscillation onset of a linear-quadratic model, found numerically.
 
@@ -88,6 +89,8 @@ def theoretical_onset(
         Ratio between scan points, finite and > 1.
     rtol : float
         Relative width of the final bracket, in [1e-12, 1).
+    parameter : str, optional
+        The parameter varied (default: the model's control weight), see `observed_onset`.
 
     Returns
     -------
@@ -114,7 +117,7 @@ def theoretical_onset(
     lo, hi = check_alpha_range(alpha_range)
     scan_factor, rtol = check_scan_factor(scan_factor), check_rtol(rtol)
 
-    weight = problem.require_control_weight("the theoretical onset")
+    weight = problem.swept_parameter(parameter, "the theoretical onset")
 
     def oscillatory(alpha: float) -> bool:
         if scheme.node_controls:  # no one-step map: the growing modes of the direct KKT recurrence
