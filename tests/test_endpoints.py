@@ -390,3 +390,13 @@ def test_an_onset_searches_any_parameter_and_names_it():
     assert on.observed_alpha == pytest.approx(closed, rel=5e-3)
     with pytest.raises(InputError, match="other than T"):
         ocpstab.onset.observed_onset(load_model("jellyfish"), 0.1, parameter="T")
+
+
+def test_an_onset_of_a_free_final_time_runs_at_a_fixed_number_of_steps_and_says_so():
+    p = load_model("min-time-double-integrator:regularised=true")
+    with pytest.raises(InputError, match="steps"):
+        ocpstab.onset.observed_onset(p, 0.05, method="direct", alpha_range=(1e-3, 1.0))
+    on = ocpstab.onset.observed_onset(p, None, method="direct", steps=40, alpha_range=(1e-3, 1.0), rtol=1e-2)
+    assert on.parameter == "eps" and on.solves > 0
+    assert "every solve at N = 40" in on.note
+    assert 2.0 / 40 <= on.dt < 2.1 / 40  # the mean step T/N of a solve, T just above the bang-bang T* = 2

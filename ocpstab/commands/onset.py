@@ -79,7 +79,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..oscillation import observed_onset
 
-    point = resolve_point(args, swept={args.parameter or "alpha": "--alpha-range LO:HI"})
+    point = resolve_point(args, swept={args.parameter or "alpha": "--alpha-range LO:HI"}, free_time=True)
     check_outputs(args)
     lo, hi = parse_alpha_range(args.alpha_range)
     scheme = direct_scheme(args, point.scheme) if args.method == "direct" else point.scheme
@@ -93,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
             alpha_range=(lo, hi),
             rtol=args.rtol,
             parameter=args.parameter,
+            steps=point.steps if point.problem.free_time else None,
         )
     params = {k: v for k, v in point.values.items() if k != onset.parameter}
     payload = {"model": point.problem.name, **onset.to_dict(), "params": params}
@@ -101,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         say(
             args,
-            f"{point.problem.name} {args.method} {scheme.name} dt={fmt_value(point.dt)}: observed onset "
+            f"{point.problem.name} {args.method} {scheme.name} dt={fmt_value(onset.dt)}: observed onset "
             f"{'' if onset.parameter == 'alpha' else f'in {onset.parameter} '}"
             f"{fmt_value(onset.observed_alpha)}, theory {fmt_value(onset.theory_alpha)}, "
             f"bracket {fmt_values(onset.bracket)} ({onset.note})",

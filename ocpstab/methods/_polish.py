@@ -73,6 +73,10 @@ def polish(tr: Any, P, w, lam_g, lam_x, lbx, ubx, rounds: int = 6, budget: float
         if time.perf_counter() - begin > budget:
             return done("stopped: time budget spent")
         held = state != 0
+        if tr.n_constraints + np.unique(idx[held]).size > tr.size:
+            # the held controls and the constraints outnumber the unknowns: the active set alone fixes the
+            # point (a bang-bang solution), and a re-solve is overdetermined
+            return done("skipped: the active set leaves no degree of freedom")
         fixed = np.where(state > 0, ub, lb)
         lbx2, ubx2 = lbx.copy(), ubx.copy()  # the other bounds (final state, free T) stay
         lbx2[idx], ubx2[idx] = -np.inf, np.inf

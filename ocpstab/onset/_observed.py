@@ -11,7 +11,7 @@ from .._zigzag import NOISE_RTOL, THRESHOLD, check_noise_rtol, check_threshold, 
 from ..errors import InputError
 from ..methods import Method, method_for
 from ..methods._interrupt import is_interrupt
-from ..pipeline import check_point
+from ..pipeline import check_point, grid
 from ..pipeline import solve as run_solve
 from ..problem import Problem, check_problem
 from ..result import Result
@@ -104,10 +104,12 @@ def resolve_solve(
     scheme: Scheme | float | str,
     values: Mapping[str, object],
     parameter: str | None = None,
+    steps: int | None = None,
 ) -> tuple[Solve, str]:
     """A ``solve(dt, alpha) -> Result`` for a method (name or object), and a description of it.
 
-    ``alpha`` is the value of `parameter` (default: the model's control weight).
+    ``alpha`` is the value of `parameter` (default: the model's control weight).  With `steps` (a free final
+    time) every solve takes N = `steps`, and ``dt`` only keys its warm starts.
 
     Every solve goes through `ocpstab.solve` with the method and `scheme`.  A nonlinear problem
     is warm-started from the previous successful point of the same Δt.
@@ -123,7 +125,8 @@ def resolve_solve(
     weight = problem.swept_parameter(parameter, "the observed onset")
 
     def solve(dt: float, alpha: float) -> Result:
-        r = run_solve(problem, dt, scheme, {**values, weight: alpha}, method=m, guess=warm(dt))
+        grid = {"steps": steps} if steps is not None else {"dt": dt}
+        r = run_solve(problem, scheme=scheme, params={**values, weight: alpha}, method=m, guess=warm(dt), **grid)
         last[dt] = r
         return r
 
@@ -136,7 +139,7 @@ def _alphas(values: Sequence[float]) -> str:
 
 def observed_onset(
     problem: Problem,
-    dt: float,
+    dt: float | None,
     *,
     method: str | Method = "indirect",
     scheme: Scheme | float | str = MP,
@@ -150,6 +153,7 @@ def observed_onset(
     theory: bool = True,
     confirm: int = 2,
     parameter: str | None = None,
+    steps: int | None = None,
 ) -> ObservedOnset:
     """Find the α below which computed solutions oscillate, by bisection in log α.
 
@@ -161,8 +165,8 @@ def observed_onset(
     Parameters
     ----------
     problem : Problem
-    dt : float
-        Time step; must divide T.
+    dt : float or None
+        Time step; must divide T.  None with `steps`.
     method : str or Method
         Used when `solve` is None, see `resolve_solve`; also selects the theory (that of the
         method's pairing: Scheme(τ, 1 − τ) for the direct method).
@@ -190,6 +194,10 @@ def observed_onset(
     parameter : str, optional
         The parameter "α" stands for: any parameter of the model but T (positive over
         `alpha_range`); default the model's control weight.  The result names it.
+    steps : int, optional
+        For a model with a free final time (then `dt` is None): the number of steps N of every solve.
+        The search runs at fixed N; the result's `dt` is the mean step T/N of the solve at the onset
+        (the horizon's guess where there is none), and the note says so.
 
     Returns
     -------
@@ -214,7 +222,8 @@ def observed_onset(
     if not isinstance(theory, bool):
         raise InputError(f"`theory` must be True or False, got {theory!r}")
     values = problem.values(params)
-    problem.steps(values, dt)
+    N, dt = grid(problem, values, dt, steps)  # a free final time: the mean step of the horizon's guess
+    steps = N if problem.free_time else None
     m = method_for(method)
     if solve is None or parameter is not None:
         weight = problem.swept_parameter(parameter, "the observed onset")
@@ -222,8 +231,8 @@ def observed_onset(
         weight = problem.control_weight
     if solve is None:
         for alpha in (hi, lo):  # what a solve of the search would refuse, before the theory and the first solve
-            check_point(problem, dt, scheme, {**values, weight: alpha}, method=m)
-        solve, solver = resolve_solve(problem, m, scheme, values, weight)
+            check_point(problem, None if steps else dt, scheme, {**values, weight: alpha}, method=m, steps=steps)
+        solve, solver = resolve_solve(problem, m, scheme, values, weight, steps)
     elif not callable(solve):
         raise InputError(f"`solve` must be a callable (dt, alpha) -> Result, got {type(solve).__name__}")
     else:
@@ -233,6 +242,7 @@ def observed_onset(
     # node controls couple two steps: no one-step transfer matrix, the theory is the direct KKT recurrence's
     kkt_theory = pairing.node_controls
     no_theory = theory_note = ""
+    solved_T: list[float] = []
     if theory and problem.is_linear_quadratic:
         try:
             found_theory = theoretical_onset(problem, dt, pairing, values, alpha_range=(lo, hi), parameter=weight)
@@ -259,6 +269,8 @@ def observed_onset(
             raise InputError(f"`solve` must return an ocpstab.Result, got {type(r).__name__}")
         if not r.success:
             return None
+        if steps is not None:
+            solved_T.append(float(r.t[-1]))
         idx = oscillation_index(r, threshold=threshold, noise_rtol=noise_rtol)
         return None if not math.isfinite(idx.value) else idx.oscillatory
 
@@ -283,6 +295,9 @@ def observed_onset(
     if errors:
         note += f"; the solve raised {errors[0]}"
     note += theory_note
+    if steps is not None:
+        dt = solved_T[-1] / steps if solved_T else dt
+        note += f"; a free final time: every solve at N = {steps}, dt is the mean step T/N of the last solve"
     if no_theory:
         note += f"; no theory: {no_theory}"
     elif theory and kkt_theory and problem.is_linear_quadratic:
