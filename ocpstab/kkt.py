@@ -186,13 +186,14 @@ def kkt_modes(problem: Problem, dt: float, scheme: Scheme | RKScheme | str, valu
     """
     problem, dt, scheme, values = _checked(problem, dt, scheme, values)
     E, F = direct_kkt_pencil(problem, dt, scheme, values)
-    where = f"model '{problem.name}' at dt = {dt:g}" + (f", alpha = {values['alpha']:g}" if "alpha" in values else "")
+    weight = problem.control_weight
+    where = f"model '{problem.name}' at dt = {dt:g}" + (f", {weight} = {values[weight]:g}" if weight in values else "")
     if not (np.all(np.isfinite(E)) and np.all(np.isfinite(F))):
         return KKTModes(_NONE, None, f"the KKT matrix of {where} is not finite (NaN or infinite derivatives)")
     try:
         rank = np.linalg.matrix_rank(F)
-        if rank < ca.sprank(ca.sparsify(ca.DM(F)).sparsity()) and "alpha" in values:
-            other = {**values, "alpha": float(values["alpha"]) * 1.37}
+        if rank < ca.sprank(ca.sparsify(ca.DM(F)).sparsity()) and weight in values:
+            other = {**values, weight: float(values[weight]) * 1.37}
             F_other = direct_kkt_pencil(problem, dt, scheme, other)[1]
             if np.all(np.isfinite(F_other)):
                 rank = max(rank, np.linalg.matrix_rank(F_other))
