@@ -182,7 +182,7 @@ def sphinx_roles(page: PageText) -> list[str]:
 
 # ---------------------------------------------------------------------- the build
 def test_mkdocs_build_strict(built_site):
-    api = (built_site / "api" / "methods.indirect" / "index.html").read_text(encoding="utf-8")
+    api = (built_site / "api" / "pipeline" / "index.html").read_text(encoding="utf-8")
     assert "solve_indirect" in api and "Returns" in api  # the API pages come from the docstrings
     guide = (built_site / "guide" / "own-models" / "index.html").read_text(encoding="utf-8")
     assert "every number below is a parameter a user may --set" in guide  # the example file itself
