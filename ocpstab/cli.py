@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import difflib
 import io
 import os
 import re
@@ -31,7 +30,7 @@ import warnings
 from collections.abc import Sequence
 
 from ._io import OutputError
-from .errors import InputError, OcpstabError
+from .errors import InputError, OcpstabError, did_you_mean
 
 __all__ = ["build_parser", "main"]
 
@@ -95,12 +94,6 @@ _SHORT_ALIAS = re.compile(r"argument -\w/(--[\w-]+)")
 _INVALID_CHOICE = re.compile(r"invalid choice: '([^']*)' \(choose from (.*)\)")
 #: The first line of an epilog of examples.
 EXAMPLES_HEADING = "examples:"
-
-
-def did_you_mean(word: str, choices: Sequence[str]) -> str:
-    """``"; did you mean 'solve'?"`` for the choice closest to `word` (difflib), or "" when none is close."""
-    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
-    return f"; did you mean '{close[0]}'?" if close else ""
 
 
 QUIET_HELP = (

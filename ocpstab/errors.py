@@ -6,6 +6,9 @@ Every error caused by a caller's input is an `InputError`, which is also a
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
+
 __all__ = ["InputError", "ModelError", "OcpstabError"]
 
 
@@ -22,3 +25,10 @@ class InputError(OcpstabError, ValueError):
 
 class ModelError(InputError):
     """A problem definition or a model file is malformed."""
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """``"; did you mean 'solve'?"`` for the choice closest to `word` (difflib), or "" when none is close:
+    the end of a message refusing a mistyped name."""
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""

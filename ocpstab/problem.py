@@ -18,7 +18,7 @@ import numpy as np
 from ._define import check_bound_values, check_free, column_of_symbols, expression
 from ._define import control_bounds as control_bounds_of
 from ._format import fmt_value
-from .errors import InputError, ModelError
+from .errors import InputError, ModelError, did_you_mean
 
 __all__ = ["MAX_STEPS", "Parameter", "Problem", "check_problem", "quadratic_cost"]
 
@@ -409,6 +409,7 @@ class Problem:
             if key not in known:
                 raise InputError(
                     f"unknown parameter `{key}` for model '{self.name}'; known: {', '.join(self.parameter_names)}"
+                    f"{did_you_mean(key, known)}"
                 )
             out[key] = known[key].check(value, self.name)
         return out

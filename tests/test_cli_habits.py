@@ -104,6 +104,7 @@ def test_bare_ocpstab_in_a_script_keeps_the_one_line(capsys):
         (["solve", "jellyfsh", *JELLY[1:]], "or give path/to/file.py:NAME; did you mean 'jellyfish'?"),
         (["models", "pendlum"], "; did you mean 'pendulum'?"),
         (["models", "heat:nxx=5"], "its options: nx, target; did you mean 'nx'?"),
+        (["solve", *JELLY, "--set", "vtt=3"], "known: m, b, a, vo, vt, alpha, T; did you mean 'vt'?"),
     ],
 )
 def test_a_near_miss_is_named(capsys, monkeypatch, tmp_path, argv, hint):

@@ -14,7 +14,7 @@ from typing import Any
 
 from .._format import fmt_value
 from .._io import check_output, render_json, write_files
-from ..errors import InputError
+from ..errors import InputError, did_you_mean
 from ..models import load_model
 from ..plots import check_figure_output, render_figure
 from ..problem import Problem
@@ -271,7 +271,7 @@ def _check_names(problem: Problem, overrides: dict[str, float]) -> None:
             where = f" (the model of {problem.source})" if problem.source and problem.source != problem.name else ""
             raise InputError(
                 f"`--set {name}`: unknown parameter `{name}` for model '{problem.name}'; "
-                f"known: {', '.join(known)}{where}"
+                f"known: {', '.join(known)}{where}{did_you_mean(name, list(known))}"
             )
 
 

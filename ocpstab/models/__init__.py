@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import difflib
 import importlib.util
 import inspect
 import sys
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-from ..errors import ModelError
+from ..errors import ModelError, did_you_mean
 from ..problem import Problem
 from .heat import heat
 from .jellyfish import jellyfish, jellyfish_exact
@@ -93,7 +92,7 @@ def load_model(spec: str | Problem) -> Problem:
     if ":" in spec or spec.endswith(".py"):
         return _from_file(spec)
     raise ModelError(f"unknown model {spec!r}; built-in models: {', '.join(MODELS)}, or give {_FORM}"
-                     f"{_did_you_mean(head, MODELS)}")  # fmt: skip
+                     f"{did_you_mean(head, MODELS)}")  # fmt: skip
 
 
 def loaded_problem(name: str) -> Problem | None:
@@ -116,12 +115,6 @@ def loaded_problem(name: str) -> Problem | None:
     return next(iter(found.values())) if len(found) == 1 else None
 
 
-def _did_you_mean(word: str, choices: Iterable[str]) -> str:
-    """``"; did you mean 'jellyfish'?"`` for the name closest to `word` (difflib), or ""."""
-    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
-    return f"; did you mean {close[0]!r}?" if close else ""
-
-
 def model_options(name: str) -> dict[str, Any]:
     """The options of the built-in model `name` and their defaults (its factory's keyword arguments).
 
@@ -131,7 +124,7 @@ def model_options(name: str) -> dict[str, Any]:
         For a name that is not a built-in model.
     """
     if name not in MODELS:
-        raise ModelError(f"unknown model {name!r}; built-in models: {', '.join(MODELS)}{_did_you_mean(name, MODELS)}")
+        raise ModelError(f"unknown model {name!r}; built-in models: {', '.join(MODELS)}{did_you_mean(name, MODELS)}")
     return {
         p.name: p.default
         for p in inspect.signature(MODELS[name]).parameters.values()
@@ -154,7 +147,7 @@ def _parse_options(name: str, text: str) -> dict[str, Any]:
         if key not in declared:
             raise ModelError(
                 f"unknown option `{key}` of model {name!r}; its options: {', '.join(declared)}"
-                f"{_did_you_mean(key, declared)}"
+                f"{did_you_mean(key, declared)}"
             )
         if key in out:
             raise ModelError(f"option `{key}` of model {name!r} is given twice")
