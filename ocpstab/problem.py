@@ -19,7 +19,7 @@ from ._define import check_bound_values, check_free, column_of_symbols, expressi
 from ._define import control_bounds as control_bounds_of
 from ._endpoints import Endpoints, EndpointViews, endpoints
 from ._parameters import MAX_STEPS, Parameter, check_default, check_dt, nearest_steps, parse_parameters, quadratic_cost
-from .errors import InputError, ModelError
+from .errors import InputError, ModelError, did_you_mean
 
 __all__ = ["MAX_STEPS", "Parameter", "Problem", "check_problem", "quadratic_cost"]
 
@@ -441,6 +441,7 @@ class Problem(EndpointViews):
             if key not in known:
                 raise InputError(
                     f"unknown parameter `{key}` for model '{self.name}'; known: {', '.join(self.parameter_names)}"
+                    f"{did_you_mean(key, known)}"
                 )
             out[key] = known[key].check(value, self.name)
         return out
