@@ -51,7 +51,7 @@ def test_a_solve_above_the_cap_is_refused_up_front_with_the_size_estimate_and_ca
     estimate = memory_estimate(problem, method, N)
     assert estimate > MEMORY_CAP  # the regime: tens of GB
     assert f"N = {N} steps" in text and "500 states" in text
-    assert f"{estimate / 2**30:.3g} GB" in text and "cap of 4 GB" in text
+    assert f"{estimate / 2**30:.3g} GiB" in text and "cap of 4 GiB" in text
     assert "OCPSTAB_MEMORY_CAP" in text and "fewer steps" in text
     assert not is_cached(method, problem, N)  # refused before anything was built
 

@@ -337,13 +337,18 @@ def test_a_state_dependent_bound_is_named_as_such():
         )  # fmt: skip
 
 
-def test_the_direct_method_refuses_a_costate_tableau(capsys):
-    status = main(["solve", "jellyfish", "--method", "direct", "--scheme", "radau2", "--costate", "radau2",
-                   "--alpha", "1e-2", "--dt", "0.1"])  # fmt: skip
+def test_the_direct_method_does_not_take_a_costate_tableau_silently(capsys):
+    point = ["--alpha", "1e-2", "--dt", "0.1"]
+    assert main(["solve", "jellyfish", "--method", "direct", "--scheme", "radau2", "--costate", "radau2", *point]) == 0
     err = capsys.readouterr().err
-    assert status == 2 and "`--costate` = radau2 cannot be used with --method direct" in err
-    assert main(["solve", "jellyfish", "--method", "direct", "--scheme", "radau2", "--costate", "adjoint",
-                 "--alpha", "1e-2", "--dt", "0.1"]) == 0  # fmt: skip
+    assert "`--costate radau2` does not apply to --method direct" in err and "solved as radau2/adjoint" in err
+    assert main(["solve", "jellyfish", "--method", "direct", "--scheme", "radau2", "--costate", "adjoint", *point]) == 0
+    assert main(["solve", "jellyfish", "--method", "direct", "--scheme", "gauss2", "--costate", "gauss2", *point]) == 0
+    assert "does not apply" not in capsys.readouterr().err  # Gauss is its own adjoint: that is the pairing
+    assert (
+        main(["solve", "jellyfish", "--method", "direct", "--scheme", "radau2", "--costate", "lobatto-iiib2", *point])
+        == 2
+    )
 
 
 def test_the_solver_status_is_what_decided_success():

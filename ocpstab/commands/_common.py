@@ -376,12 +376,19 @@ def direct_scheme(args: argparse.Namespace, scheme: Scheme | RKScheme) -> Scheme
         Naming ``--tau-costate`` (``--costate``) and the one value the direct method accepts.
     """
     if isinstance(scheme, RKScheme):
-        given = getattr(args, "costate", None) is not None
-        if (given or scheme.is_partitioned) and scheme.costate != scheme.direct_pairing().costate:
+        pairing = scheme.direct_pairing()
+        if scheme.is_partitioned and scheme.costate != pairing.costate:
             raise InputError(
                 f"`--costate` = {args.costate} cannot be used with --method direct: the direct transcription pairs "
                 f"{scheme.tableau.name} with its adjoint tableau; give --costate adjoint or leave it out (or use "
                 "--method indirect for another pairing)"
+            )
+        if getattr(args, "costate", None) is not None and scheme.costate is None and pairing.costate is not None:
+            # --costate NAME of the state tableau itself: the indirect default, not the direct pairing
+            warn(
+                args,
+                f"`--costate {args.costate}` does not apply to --method direct: the direct transcription pairs "
+                f"{scheme.tableau.name} with its adjoint tableau; solved as {pairing.name} (the result's pairing)",
             )
         return scheme.state_scheme()
     costate = getattr(args, "tau_costate", None)
