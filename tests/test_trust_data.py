@@ -269,9 +269,8 @@ def test_the_reported_time_is_the_time_spent(model):
     assert r.total_s >= wall - 0.01 and r.total_s <= wall
     polish = r.stats["polish"]
     assert r.solve_s >= polish["seconds"]
-    assert polish["iterations"] <= 6 * direct_method.POLISH_MAX_ITER
-    if not problem.control_regular:
-        assert polish["outcome"].startswith("skipped") and polish["rounds"] == 0
+    assert polish["iterations"] <= polish["rounds"] * direct_method.POLISH_MAX_ITER
+    assert polish["outcome"] == "kept" or polish["outcome"].startswith(("discarded", "stopped"))
     assert json.loads(r.to_json())["timing"]["total_s"] == pytest.approx(r.total_s)
 
 

@@ -289,8 +289,8 @@ class Direct(Method):
         point satisfies complementarity exactly.  It is kept only if the free controls stay within
         their bounds and the fixed ones have multipliers of the right sign.  Bounded: at most
         `POLISH_MAX_ITER` Ipopt iterations a re-solve, and no re-solve started once it has spent
-        `polish_budget` of the main solve's time; skipped for a control that enters the Hamiltonian
-        linearly (the freed controls have no curvature).  Its time is part of the solve's time, kept
+        `polish_budget` of the main solve's time (a control entering the Hamiltonian linearly makes a
+        re-solve with its freed controls stop at that cap).  Its time is part of the solve's time, kept
         or not; ``stats["polish"]`` reports its outcome, re-solves, iterations and seconds.
     """
 
@@ -374,13 +374,12 @@ class Direct(Method):
         ipopt_ok = bool(st.get("success", False))
         polished, report = False, {"outcome": "not tried", "rounds": 0, "iterations": 0, "seconds": 0.0}
         if bounded and ipopt_ok and self.polish:
-            if not problem.control_regular:
-                # with ∂²H/∂u² ≡ 0 the free controls of a re-solve have no curvature to stop them: nothing to gain
-                report["outcome"] = "skipped: the control enters the Hamiltonian linearly"
-            else:
-                better, report = polish(tr, P, w, lam_g, lam_x, lbx, ubx, budget=polish_budget(seconds))
-                if better is not None:
-                    out, (w, lam_g, lam_x), polished = better[0], better[1:], True
+            # bounded in iterations and time rather than skipped for a control entering H linearly: there a
+            # re-solve whose freed controls lack curvature stops at its cap, but one of a bang-bang step set is
+            # kept in an iteration (catalyst mixing and Jackson's problem with radau3)
+            better, report = polish(tr, P, w, lam_g, lam_x, lbx, ubx, budget=polish_budget(seconds))
+            if better is not None:
+                out, (w, lam_g, lam_x), polished = better[0], better[1:], True
         seconds = time.perf_counter() - begin  # the main solve and the polish, whether kept or not
         # Ipopt's f can be stale after a failure: evaluate the objective at the returned point
         cost = float(out["f"]) if ipopt_ok else float(tr.objective(w, P))
