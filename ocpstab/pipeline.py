@@ -36,12 +36,15 @@ from typing import Any
 
 import numpy as np
 
-from ._step import model_parameters, parameter_vector, step_for
+from ._format import fmt_count
+from ._step import parameter_vector, step_for
 from .closed_form import closed_form_comparison
 from .errors import InputError
 from .linear.dichotomy import dichotomy_verdict
-from .methods import Direct, Indirect, Method, Outcome, Start, method_for
+from .methods import Direct, Indirect, Method, Outcome, method_for
 from .methods._cache import cached_transcription
+from .methods._interrupt import watch_interrupts
+from .methods._start import start_from
 from .problem import MAX_STEPS, Problem, check_problem
 from .result import Result, Status
 from .scheme import MP, RKScheme, Scheme, as_scheme
@@ -49,6 +52,8 @@ from .scheme import MP, RKScheme, Scheme, as_scheme
 __all__ = [
     "MEMORY_CAP",
     "active_set",
+    "check_point",
+    "grid",
     "memory_cap",
     "memory_estimate",
     "solve",
@@ -62,20 +67,23 @@ __all__ = [
 
 def solve(
     problem: Problem,
-    dt: float,
+    dt: float | None = None,
     scheme: Scheme | RKScheme | float | str = MP,
     params: Mapping[str, object] | None = None,
     *,
     method: str | Method = "indirect",
     guess: Any = None,
+    steps: int | None = None,
 ) -> Result:
     """Solve one discretised optimal control problem with one method.
 
     Parameters
     ----------
     problem : Problem
-    dt : float
-        Time step Δt; must divide the horizon T (to 1e-9 relative; then snapped to T/N).
+    dt : float, optional
+        Time step Δt; must divide the horizon T (to 1e-9 relative; then snapped to T/N).  Give
+        either `dt` or `steps`; a problem with a free final time takes `steps` only (its Δt = T/N
+        is an unknown).
     scheme : Scheme, RKScheme, float or str
         The scheme: a τ-scheme (a Scheme, a τ value, or ``"MP"``, ``"iE"``, ``"eE"``) or a
         Runge–Kutta scheme (an RKScheme, or a preset name such as ``"gauss2"``, ``"radau3"``,
@@ -92,6 +100,9 @@ def solve(
         (N s, nu)) and optionally nodal ``lam``, or the method's raw unknown vector.  Default: x0(p)
         held over the horizon, zero costates and controls.  Stage states and costates of an
         s-stage scheme start from the nodal values interpolated to the stage times.
+    steps : int, optional
+        The number of steps N, instead of `dt` (Δt = T/N); required for a free final time, whose
+        initial guess is the parameter T.
 
     Returns
     -------
@@ -107,25 +118,106 @@ def solve(
     ------
     InputError
         For any invalid argument, naming it.
+
+    Examples
+    --------
+    >>> import ocpstab
+    >>> from ocpstab.models import jellyfish
+    >>> problem = jellyfish()
+    >>> r = ocpstab.solve(problem, dt=0.1, scheme=ocpstab.MP, params={"alpha": 1e-2})
+    >>> r.success, r.method, r.x.shape, r.lam.shape
+    (True, 'indirect', (101, 1), (101, 1))
+    >>> bool(abs(ocpstab.solve(problem, 0.1, "MP", {"alpha": 1e-2}, method="direct").x - r.x).max() < 1e-8)
+    True
     """
     begin = time.perf_counter()
-    problem = check_problem(problem)
-    m = method_for(method)
-    scheme = m.check_scheme(as_scheme(scheme))
-    values = problem.values(params)
-    bounds = problem.control_bounds(values) if problem.has_bounds else None
-    N = problem.steps(values, dt)
-    dt = values["T"] / N  # accepted to 1e-9 relative; snapped so that t_N = T exactly
+    problem, m, scheme, values, bounds, N, dt = _checked(problem, dt, scheme, params, method, steps, guess)
     P = parameter_vector(problem, dt, scheme, values)
     t_u = scheme.control_times(np.linspace(0.0, N * dt, N + 1), dt)
-    start = _start(problem, N, P, guess, bounds, t_u)
-    check_memory(problem, m, N, scheme)
-    tr, build_s = cached_transcription(m, problem, N, step_for(scheme))
-    outcome = m.run(tr, P, start, scheme)
+    start = start_from(problem, N, P, guess, bounds, t_u)
+    with watch_interrupts():  # a Ctrl-C inside a solver ends the solve, whatever the method made of it
+        tr, build_s = cached_transcription(m, problem, N, step_for(scheme))
+        outcome = m.run(tr, P, start, scheme)
+    T = (outcome.endpoint or {}).get("final_time")
+    if T is not None and math.isfinite(T) and T > 0:  # a free final time: the solved horizon and its step
+        values, dt = {**values, "T": T}, T / N
     result = _result(problem, m, scheme, values, dt, N, build_s, outcome, bounds)
     if problem.exact is not None:
         result = replace(result, closed_form=closed_form_comparison(problem, result))
     return replace(result, total_s=time.perf_counter() - begin)
+
+
+def _checked(
+    problem: Problem,
+    dt: float | None,
+    scheme: Any,
+    params: Mapping[str, object] | None,
+    method: Any,
+    steps: int | None = None,
+    guess: Any = None,
+) -> tuple:
+    """The checks of a solve before anything is built, as (problem, method, scheme, values, bounds, N, Δt).
+
+    The problem (a regular control for the indirect method), the method and the scheme it takes, the
+    values and the bounds they give (control and final-state bounds), Δt dividing T or the number of
+    steps (`grid`; the initial guess of a free final time from a guess result), the memory cap.
+    """
+    problem = check_problem(problem)
+    m = method_for(method)
+    scheme = m.check_scheme(as_scheme(scheme))
+    if isinstance(m, Indirect):  # as its build would, before anything is built
+        problem.require_regular_control("the indirect method")
+    values = problem.values(params)
+    if problem.free_time and isinstance(guess, Result) and (guess.endpoint or {}).get("T") is not None:
+        values = {**values, "T": float(guess.endpoint["T"])}  # a guess's final time starts the free one
+    bounds = problem.control_bounds(values) if problem.has_bounds else None
+    if problem.final_bounded:
+        problem.final_state_bounds(values)  # NaN or lo > hi at these values: refused before any work
+    N, dt = grid(problem, values, dt, steps)
+    check_memory(problem, m, N, scheme)
+    return problem, m, scheme, values, bounds, N, dt
+
+
+def check_point(
+    problem: Problem,
+    dt: float | None,
+    scheme: Any = MP,
+    params: Any = None,
+    *,
+    method: Any = "indirect",
+    steps: int | None = None,
+) -> int:
+    """N, once every check `solve` makes before it builds (`_checked`) has passed; else the InputError it raises."""
+    return _checked(problem, dt, scheme, params, method, steps)[5]
+
+
+def grid(problem: Problem, values: Mapping[str, float], dt: float | None, steps: int | None) -> tuple[int, float]:
+    """(N, Δt) of a solve from `dt` or `steps` (validated; Δt snapped to T/N, T the horizon or its guess).
+
+    Raises
+    ------
+    InputError
+        When both or neither are given, when a problem with a free final time is given `dt`, or
+        when either is invalid.
+    """
+    if steps is not None:
+        if dt is not None:
+            raise InputError("give either `dt` (--dt) or `steps` (--steps), not both")
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_STEPS:
+            raise InputError(f"`steps` (--steps) must be an integer N ≥ 1 (at most {MAX_STEPS:.0e}), got {steps!r}")
+        return int(steps), float(values["T"]) / int(steps)
+    if problem.free_time:
+        lo, hi = problem.final_time
+        raise InputError(
+            f"model '{problem.name}' has a free final time T in [{lo:g}, {hi:g}]: its step Δt = T/N is an "
+            f"unknown, so give the number of steps `steps` (--steps N) instead of `dt` (--dt)"
+            if dt is not None
+            else f"model '{problem.name}' has a free final time: give the number of steps `steps` (--steps N)"
+        )
+    if dt is None:
+        raise InputError("give the time step `dt` (--dt) or the number of steps `steps` (--steps)")
+    N = problem.steps(values, dt)
+    return N, values["T"] / N  # accepted to 1e-9 relative; snapped so that t_N = T exactly
 
 
 def transcribe(
@@ -233,77 +325,12 @@ def check_memory(problem: Problem, method: Method, N: int, scheme: Scheme | RKSc
     if other_estimate is not None and other_estimate <= cap:
         advice += f", or the {other.name} method (estimated {_gb(other_estimate)})"
     raise InputError(
-        f"the {method.name} solve of model '{problem.name}' at N = {N} steps ({problem.nx} states, "
-        f"{problem.nu} controls) is estimated to need {_gb(estimate)} of memory, above the cap of {_gb(cap)}: "
+        f"the {method.name} solve of model '{problem.name}' at N = {N} steps ({fmt_count(problem.nx, 'state')}, "
+        f"{fmt_count(problem.nu, 'control')}) is estimated to need {_gb(estimate)} of memory, above the cap of "
+        f"{_gb(cap)}: "
         f"{advice}; or raise the cap with the environment variable OCPSTAB_MEMORY_CAP (for example "
         f"OCPSTAB_MEMORY_CAP=16G, or none), if the machine has the memory"
     )
-
-
-# ---------------------------------------------------------------------- the guess
-def _start(
-    problem: Problem, N: int, P: np.ndarray, guess: Any, bounds: tuple | None = None, t_u: np.ndarray | None = None
-) -> Start:
-    """The canonical initial point (validated once, for every method); `t_u` the scheme's control times."""
-    nx, nu = problem.nx, problem.nu
-    nc = N if t_u is None else t_u.shape[0]  # control rows: N s
-    if guess is None:
-        x0 = np.asarray(problem.functions["x0"](model_parameters(problem, P)), dtype=float).ravel()
-        u0 = np.zeros((nc, nu)) if bounds is None else np.tile(np.clip(0.0, *bounds), (nc, 1))
-        return Start(np.tile(x0, (N + 1, 1)), u0, default=True)
-    if isinstance(guess, Result):
-        if guess.N != N:
-            raise InputError(f"`guess` is a result with N = {guess.N}, expected N = {N}")
-        if guess.x.shape != (N + 1, nx) or guess.u.ndim != 2 or guess.u.shape[1] != nu or guess.u.shape[0] % N:
-            raise InputError(f"`guess` is a result of another model (x {guess.x.shape}, u {guess.u.shape})")
-        lam = guess.lam if guess.lam.shape == (N + 1, nx) and np.all(np.isfinite(guess.lam)) else None
-        same = guess.u.shape[0] == nc  # controls of another scheme with as many rows are used as they are
-        u = _finite(guess.u, "u") if same else _resampled(guess, t_u)
-        mult = guess.multipliers if guess.multipliers is not None and lam is not None and same else None
-        return Start(_finite(guess.x, "x"), u, lam, mult)
-    if isinstance(guess, Mapping):
-        missing = {"x", "u"} - set(guess)
-        if missing:
-            raise InputError(f"`guess` mapping lacks keys {sorted(missing)}; it needs x and u (lam optional)")
-        x = _shaped(guess["x"], (N + 1, nx), "x")
-        u = _shaped(guess["u"], (nc, nu), "u")
-        lam = None if guess.get("lam") is None else _shaped(guess["lam"], (N + 1, nx), "lam")
-        return Start(x, u, lam)
-    try:
-        vector = np.asarray(guess, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise InputError(
-            f"`guess` must be a Result, a mapping with x, u (and lam), or the raw unknown vector, "
-            f"got {type(guess).__name__}"
-        ) from None
-    x0 = np.asarray(problem.functions["x0"](model_parameters(problem, P)), dtype=float).ravel()
-    return Start(np.tile(x0, (N + 1, 1)), np.zeros((nc, nu)), vector=_finite(vector, "vector"))
-
-
-def _resampled(guess: Result, t_u: np.ndarray) -> np.ndarray:
-    """The guess's controls interpolated linearly (held beyond its ends) to the times `t_u`."""
-    u = _finite(guess.u, "u")
-    order = np.argsort(guess.t_u, kind="stable")
-    return np.column_stack([np.interp(t_u, guess.t_u[order], u[order, j]) for j in range(u.shape[1])])
-
-
-def _shaped(value: Any, shape: tuple[int, int], key: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"`guess['{key}']` must be an array of numbers of shape {shape}") from None
-    if arr.size != shape[0] * shape[1]:
-        what = "at the scheme's control times" if key == "u" else f"for N = {shape[0] - 1}"
-        raise InputError(f"`guess['{key}']` must have shape {shape} {what}, got {arr.shape}")
-    return _finite(arr.reshape(shape), key)
-
-
-def _finite(arr: np.ndarray, key: str) -> np.ndarray:
-    arr = np.asarray(arr, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        bad = int(np.sum(~np.isfinite(arr)))
-        raise InputError(f"`guess` must be finite; its {key} has {bad} NaN or infinite entries")
-    return arr
 
 
 # ---------------------------------------------------------------------- the result
@@ -372,6 +399,8 @@ def _result(
         bound_multipliers=nu_bound,
         active=active,
         control_bounds=bounds,
+        control_weight=problem.control_weight,
+        endpoint=_endpoint(problem, values, out),
     )
     verdict, reason = dichotomy_verdict(problem, result)
     if verdict is True:
@@ -387,6 +416,31 @@ def _result(
     was = f" (solver outcome: {status.value})" if status is not Status.SUCCESS else ""
     message = f"{out.solver_message}{was}. {flag.explanation} {reason}"
     return replace(result, success=False, status=flag, message=message, stats={**stats, "dichotomy": reason})
+
+
+def _endpoint(problem: Problem, values: Mapping[str, float], out: Outcome) -> dict[str, Any] | None:
+    """`Result.endpoint`: the endpoint conditions in force and their multipliers (see `ocpstab.Result`)."""
+    if not problem.has_endpoint_conditions:
+        return None
+    got = out.endpoint or {}
+    ends = problem.ends
+    endpoint: dict[str, Any] = {}
+    if problem.n_terminal:
+        endpoint["terminal_constraints"] = list(ends.psi_labels)
+        nu = got.get("terminal_multipliers")
+        endpoint["terminal_multipliers"] = np.full(problem.n_terminal, np.nan) if nu is None else np.asarray(nu)
+    if problem.free_initial:
+        endpoint["free_initial_state"] = [problem.state_names[i] for i in problem.free_initial]
+    if problem.final_bounded:
+        lo, hi = problem.final_state_bounds(values)
+        endpoint["final_state_bounds"] = {"lower": lo, "upper": hi}
+        mult = got.get("final_bound_multipliers")
+        endpoint["final_bound_multipliers"] = np.full(problem.nx, np.nan) if mult is None else np.asarray(mult)
+    endpoint["T"] = float(values["T"])
+    if problem.free_time:
+        endpoint["final_time_bounds"] = np.array(problem.final_time, dtype=float)
+        endpoint["time_multiplier"] = got.get("time_multiplier", math.nan)
+    return endpoint
 
 
 def _stages(pairing: Scheme | RKScheme, t: np.ndarray, dt: float, stages: dict | None) -> dict | None:

@@ -15,6 +15,8 @@ import numpy as np
 
 from . import _format as read
 from ._format import Summarised, fmt_error, fmt_seconds, fmt_value, html_table, jsonable
+from ._named import problem_of
+from ._values import results_close, results_equal
 from .errors import InputError, OcpstabError
 from .scheme import RKScheme, Scheme, scheme_from_dict, scheme_from_result_dict, tableau_dict
 
@@ -140,6 +142,16 @@ class Result(Summarised):
         ``lam`` at `t`, `t_u`, `t_lam`) and ``error_vs_exact`` (their max abs errors), or
         ``exact_error`` (why the closed form could not be used at this point); None for a
         model without one.
+    control_weight : str or None
+        The parameter that weighs the control (`alpha` reads it); None for a model without one.
+    endpoint : dict or None
+        For a problem with endpoint conditions (`ENDPOINT_KEYS`, each also a key of `to_dict`):
+        ``terminal_constraints`` (one label per ψ), ``terminal_multipliers`` ν (n_psi,) with
+        λ_N = ∇ₓ(φ + νᵀψ)(x_N) (plus the final-state bound multipliers), ``free_initial_state``
+        (names), ``final_state_bounds`` {``lower``, ``upper``} and ``final_bound_multipliers``
+        (nx; λ_N − ∇ₓ(φ + νᵀψ), zero inside the bounds), ``T`` (the final time: solved when free)
+        with ``final_time_bounds`` [T_min, T_max] and ``time_multiplier`` (−∂ℒ/∂T, zero inside
+        them) for a free final time.  None for a problem with x(0) fixed and x(T) free.
     total_s : float
         Seconds the whole `ocpstab.solve` call took: validation, build, solve, the status and
         dichotomy checks and the closed form (NaN for a result not made by `ocpstab.solve`).
@@ -173,6 +185,8 @@ class Result(Summarised):
     control_bounds: tuple[np.ndarray, np.ndarray] | None = None
     closed_form: dict[str, Any] | None = None
     stages: dict[str, np.ndarray] | None = None
+    control_weight: str | None = "alpha"
+    endpoint: dict[str, Any] | None = None
     total_s: float = math.nan
 
     def __post_init__(self) -> None:
@@ -186,8 +200,10 @@ class Result(Summarised):
 
     @property
     def alpha(self) -> float:
-        """The control weight α."""
-        return self.params["alpha"]
+        """The control weight α: the value of the model's `control_weight` parameter (NaN for a model without one)."""
+        if self.control_weight is None:
+            return math.nan
+        return self.params[self.control_weight]
 
     def raise_for_status(self) -> Result:
         """Return self if successful, else raise `SolveFailed` with the message."""
@@ -195,13 +211,29 @@ class Result(Summarised):
             raise SolveFailed(f"{self.method} {self.scheme.name} solve failed ({self.status.value}): {self.message}")
         return self
 
+    def __eq__(self, other: object) -> bool:
+        """Every field equal (arrays exactly, NaN equal to NaN; `stats` as JSON writes it): see `allclose`."""
+        return results_equal(self, other) if isinstance(other, Result) else NotImplemented
+
+    def allclose(self, other: Result, rtol: float = 1e-9, atol: float = 0.0) -> bool:
+        """Whether `other` is the same discrete solution to ``|a − b| ≤ atol + rtol·|b|`` (NaN equal to NaN).
+
+        Compared: the model and N (exactly), the times, `x`, `u`, `lam`, `cost`, `dt` and `params`.  Not
+        compared: the method, scheme, status and diagnostics (timings, iterations, residual, message,
+        `stats`, multipliers), so the indirect and direct solutions of one system (τ = ½) are close.
+        `rtol`, `atol` must be non-negative (the defaults are those of `math.isclose`).
+        """
+        if not isinstance(other, Result):
+            raise InputError(f"`other` must be an ocpstab.Result, got {type(other).__name__}")
+        return results_close(self, other, rtol, atol)
+
     # ------------------------------------------------------------------ what a user sees
     def _summary(self) -> tuple[str, list[tuple[str, str]]]:
         rows = [
             ("model", self.model or "?"),
             ("method", self.method),
             ("scheme", self.scheme.name),
-            ("alpha", fmt_value(self.params.get("alpha"))),
+            ("alpha" if self.control_weight in (None, "alpha") else self.control_weight, fmt_value(self.alpha)),
             ("dt", fmt_value(self.dt)),
             ("N", str(self.N)),
             ("status", self.status.value),
@@ -229,7 +261,7 @@ class Result(Summarised):
         return html_table("Result", rows)
 
     def plot(self, problem: Any = None, **kwargs: Any) -> Any:
-        """The states, controls and costates over time: a matplotlib Figure.
+        """The states, controls and costates over time (maps for many states, `plot_solutions`): a Figure.
 
         Calls `ocpstab.plots.plot_solutions` (imported here, inside the method: the one import
         of this module from a higher layer, so that plotting stays in `ocpstab.plots` and
@@ -239,9 +271,10 @@ class Result(Summarised):
         ----------
         problem : Problem, optional
             The problem solved: its state and control names label the axes, and its closed form,
-            where it has one usable at this point, is drawn.
+            where it has one usable at this point, is drawn.  Default: the model the result
+            names (`ocpstab._named.problem_of`), where it can be found without running code.
         **kwargs
-            Passed to `ocpstab.plots.plot_solutions` (``title``).
+            Passed to `ocpstab.plots.plot_solutions` (``title``, ``view``).
 
         Returns
         -------
@@ -249,6 +282,7 @@ class Result(Summarised):
         """
         from . import plots
 
+        problem = problem_of(self) if problem is None else problem
         return plots.plot_solutions([self], problem=problem, exact=closed_form_drawable(self, problem), **kwargs)
 
     # ------------------------------------------------------------------ serialisation
@@ -296,7 +330,11 @@ class Result(Summarised):
             if self.control_bounds is None
             else {"lower": self.control_bounds[0], "upper": self.control_bounds[1]},
             "stages": self.stages,
+            "control_weight": self.control_weight,
         }
+        for key in ENDPOINT_KEYS:
+            if self.endpoint is not None and key in self.endpoint:
+                out[key] = self.endpoint[key]
         for key in CLOSED_FORM_KEYS:
             if self.closed_form is not None and key in self.closed_form:
                 out[key] = self.closed_form[key]
@@ -416,6 +454,8 @@ class Result(Summarised):
                 control_bounds=_bounds(data.get("control_bounds")),
                 closed_form=_closed_form(data),
                 stages=_stage_values(data.get("stages")),
+                control_weight=data.get("control_weight", "alpha"),
+                endpoint=_endpoint(data),
             )
             _check_shapes(result)
             return result
@@ -423,6 +463,39 @@ class Result(Summarised):
             if isinstance(exc, InputError):
                 raise InputError(f"{where}: {exc}") from None
             raise InputError(f"{where} is not a well-formed result: {type(exc).__name__}: {exc}") from None
+
+
+#: Keys `Result.endpoint` may hold, written by `Result.to_dict` after ``stages``.
+ENDPOINT_KEYS = (
+    "terminal_constraints", "terminal_multipliers", "free_initial_state", "final_state_bounds",
+    "final_bound_multipliers", "T", "final_time_bounds", "time_multiplier",
+)  # fmt: skip
+
+
+def _endpoint(data: Mapping[str, Any]) -> dict[str, Any] | None:
+    """`Result.endpoint` from the keys of a serialised result (None when it has none of them)."""
+    if not any(k in data for k in ENDPOINT_KEYS):
+        return None
+    out: dict[str, Any] = {}
+    for key in ENDPOINT_KEYS:
+        if key not in data:
+            continue
+        value = data[key]
+        if key in ("terminal_multipliers", "final_bound_multipliers"):
+            out[key] = read.json_optional_array(value)
+        elif key == "final_time_bounds":  # an unbounded T_max is written as null
+            out[key] = (
+                None
+                if value is None
+                else np.array([read.json_float(value[0]), math.inf if value[1] is None else value[1]])
+            )
+        elif key == "final_state_bounds":
+            out[key] = None if value is None else dict(zip(("lower", "upper"), _bounds(value)))
+        elif key in ("T", "time_multiplier"):
+            out[key] = None if value is None else read.json_float(value)
+        else:
+            out[key] = None if value is None else [str(v) for v in value]
+    return out
 
 
 #: Keys `Result.closed_form` may hold, written last by `Result.to_dict`.

@@ -59,7 +59,7 @@ def build_site(tmp_path_factory) -> Path:
             env=env,
             capture_output=True,
             text=True,
-            timeout=300,
+            timeout=1200,  # it runs the pages' blocks, the notebook and the reproduction's quick stages
         )
         assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
         _SITE["site"] = site
@@ -182,7 +182,7 @@ def sphinx_roles(page: PageText) -> list[str]:
 
 # ---------------------------------------------------------------------- the build
 def test_mkdocs_build_strict(built_site):
-    api = (built_site / "api" / "indirect" / "index.html").read_text(encoding="utf-8")
+    api = (built_site / "api" / "methods.indirect" / "index.html").read_text(encoding="utf-8")
     assert "solve_indirect" in api and "Returns" in api  # the API pages come from the docstrings
     guide = (built_site / "guide" / "own-models" / "index.html").read_text(encoding="utf-8")
     assert "every number below is a parameter a user may --set" in guide  # the example file itself
@@ -209,6 +209,13 @@ FIGURES = {
     "theory": ["eigenvalues.png", "zigzag.png"],
     "guide/sweeps": ["phase.png"],
     "guide/comparison": ["comparison.png"],
+    "": ["first-solve.png"],
+    "getting-started": ["first-solve.png"],
+    "models/heat": ["heat_phase.png", "heat_ringing.png"],
+    "models/pendulum": ["fig4_pendulum.png", "fig4_onset.png"],
+    "guide/bounds": ["fig5_bounds.png"],
+    "theory-rk": ["rk_phase.png"],
+    "guide/examples": ["jellyfish_indirect.png", "tau_family.png", "user_model.png", "rk_orders.png"],
 }
 
 
@@ -274,7 +281,8 @@ def test_the_page_checks_see_what_they_look_for():
 # ---------------------------------------------------------------------- the pages' content
 def test_every_page_is_in_the_nav():
     nav = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
-    pages_ = sorted(p.relative_to(ROOT / "docs").as_posix() for p in (ROOT / "docs").rglob("*.md"))
+    docs = ROOT / "docs"
+    pages_ = sorted(p.relative_to(docs).as_posix() for p in docs.rglob("*.md") if "snippets" not in p.parts)
     assert pages_ and all(page in nav for page in pages_), pages_
 
 
@@ -291,7 +299,7 @@ def test_no_internal_or_stale_words_in_the_docs():
 
 def _python_blocks(markdown: str, heading: str) -> list[str]:
     section = markdown.split(f"\n## {heading}\n", 1)[1].split("\n## ", 1)[0]
-    return re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    return re.findall(r"```python[^\n]*\n(.*?)```", section, flags=re.S)
 
 
 def test_the_closed_form_example_of_the_model_guide_runs_and_is_exact():
@@ -359,4 +367,34 @@ def test_cli_reference_names_every_command_option_and_json_key():
     payload = result_payload(solve_indirect(problem, 0.5, MP), problem)
     keys = set(payload) | {f"{k}" for k in payload["timing"]} | set(payload["stats"])
     missing += [f"JSON key {k}" for k in sorted(keys) if f"`{k}`" not in text]
+    assert not missing, missing
+
+
+def test_the_main_entry_points_have_examples_that_the_suite_runs():
+    """solve, compare, analyse, observed_onset, run_sweep, Problem.define and RKScheme show a runnable example.
+
+    The root conftest.py collects every ``>>>`` example of the package's docstrings as a doctest (Sybil), so an
+    example here is also a test; this checks that each main entry point keeps one.
+    """
+    import inspect
+
+    import ocpstab
+    from ocpstab.compare import compare
+    from ocpstab.sweep import run_sweep
+
+    entry_points = [
+        ocpstab.solve,
+        compare,
+        ocpstab.analyse,
+        ocpstab.observed_onset,
+        run_sweep,
+        ocpstab.Problem.define,
+        ocpstab.RKScheme,
+    ]
+    missing = []
+    for obj in entry_points:
+        doc = inspect.getdoc(obj) or ""
+        section = doc.split("Examples\n--------\n", 1)
+        if len(section) < 2 or ">>> " not in section[1]:
+            missing.append(obj.__qualname__)
     assert not missing, missing

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from ._interrupt import solver_call
+
 __all__ = ["POLISH_MAX_ITER", "POLISH_MIN_S", "POLISH_TIME_FRACTION", "per_control", "polish", "polish_budget"]
 
 #: Ipopt iterations a re-solve of the active-set polish may take (it needs 1–2 where it helps).
@@ -72,10 +74,11 @@ def polish(tr: Any, P, w, lam_g, lam_x, lbx, ubx, rounds: int = 6, budget: float
             return done("stopped: time budget spent")
         held = state != 0
         fixed = np.where(state > 0, ub, lb)
-        lbx2, ubx2 = np.full(tr.size, -np.inf), np.full(tr.size, np.inf)
+        lbx2, ubx2 = lbx.copy(), ubx.copy()  # the other bounds (final state, free T) stay
+        lbx2[idx], ubx2[idx] = -np.inf, np.inf
         lbx2[idx[held]] = ubx2[idx[held]] = fixed[held]
         x0[idx[held]] = fixed[held]
-        out = solver(x0=x0, p=P, lbg=0.0, ubg=0.0, lbx=lbx2, ubx=ubx2, lam_g0=g0, lam_x0=m0)
+        out = solver_call(solver, x0=x0, p=P, lbg=0.0, ubg=0.0, lbx=lbx2, ubx=ubx2, lam_g0=g0, lam_x0=m0)
         st = solver.stats()
         report["rounds"] += 1
         report["iterations"] += int(st.get("iter_count", 0) or 0)

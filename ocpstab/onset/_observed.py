@@ -10,6 +10,8 @@ from typing import Any
 from .._zigzag import NOISE_RTOL, THRESHOLD, check_noise_rtol, check_threshold, oscillation_index
 from ..errors import InputError
 from ..methods import Method, method_for
+from ..methods._interrupt import is_interrupt
+from ..pipeline import check_point
 from ..pipeline import solve as run_solve
 from ..problem import Problem, check_problem
 from ..result import Result
@@ -108,8 +110,10 @@ def resolve_solve(
         r = last.get(dt)
         return r if (r is not None and r.success and not problem.is_linear_quadratic) else None
 
+    weight = problem.require_control_weight("the observed onset")
+
     def solve(dt: float, alpha: float) -> Result:
-        r = run_solve(problem, dt, scheme, {**values, "alpha": alpha}, method=m, guess=warm(dt))
+        r = run_solve(problem, dt, scheme, {**values, weight: alpha}, method=m, guess=warm(dt))
         last[dt] = r
         return r
 
@@ -176,6 +180,15 @@ def observed_onset(
     Returns
     -------
     ObservedOnset
+
+    Examples
+    --------
+    >>> from ocpstab.models import jellyfish
+    >>> from ocpstab.models.jellyfish import alpha_threshold
+    >>> from ocpstab.onset import observed_onset
+    >>> on = observed_onset(jellyfish(), 0.05, method="indirect", scheme="iE")
+    >>> bool(abs(on.observed_alpha / alpha_threshold(0.0, 0.05) - 1) < 0.02)  # the closed-form threshold
+    True
     """
     problem = check_problem(problem)
     scheme = as_scheme(scheme)
@@ -190,6 +203,8 @@ def observed_onset(
     problem.steps(values, dt)
     m = method_for(method)
     if solve is None:
+        for alpha in (hi, lo):  # what a solve of the search would refuse, before the theory and the first solve
+            check_point(problem, dt, scheme, {**values, "alpha": alpha}, method=m)
         solve, solver = resolve_solve(problem, m, scheme, values)
     elif not callable(solve):
         raise InputError(f"`solve` must be a callable (dt, alpha) -> Result, got {type(solve).__name__}")
@@ -218,6 +233,8 @@ def observed_onset(
         except InputError:
             raise
         except Exception as exc:  # a solve that raises is a failed probe, never a conclusion
+            if is_interrupt(exc):  # but a Ctrl-C inside a solver ends the search
+                raise KeyboardInterrupt from None
             errors.append(f"{type(exc).__name__}: {exc}")
             return None
         if not isinstance(r, Result):

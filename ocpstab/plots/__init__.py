@@ -8,6 +8,7 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.layout_engine
 import matplotlib.lines
 import matplotlib.patches
 import matplotlib.pyplot as plt
@@ -18,13 +19,20 @@ from ..errors import InputError
 from ..problem import Problem
 from ..result import Result
 
-__all__ = ["ClosedForm", "plot_pendulum_fig4", "plot_pendulum_onset", "plot_phase", "plot_solutions"]
+__all__ = ["MAX_LINES", "ClosedForm", "plot_pendulum_fig4", "plot_pendulum_onset", "plot_phase", "plot_solutions"]
 from ._checks import ClosedForm as ClosedForm
 from ._checks import _check_results, _closed_values, _mapping, _rows
 from ._files import check_figure_output as check_figure_output
 from ._files import figure_formats as figure_formats
 from ._files import render_figure as render_figure
 from ._files import save_figure as save_figure
+from ._inset import last_steps_inset, legend_loc
+from ._maps import plot_maps
+
+#: The most states `plot_solutions` draws as one panel each (``view="auto"``); more get space–time maps.
+MAX_LINES = 6
+#: The views of `plot_solutions`.
+VIEWS = ("auto", "lines", "maps")
 
 #: How the k-th result is drawn in `plot_solutions`: the first as a line, the others as markers over it.
 _RESULT_STYLE = (
@@ -41,6 +49,8 @@ def plot_solutions(
     exact: bool | ClosedForm | None = True,
     title: str | None = None,
     problem: Problem | None = None,
+    view: str = "auto",
+    inset: bool | None = None,
 ):
     """States, controls and nodal costates of one or more results over time.
 
@@ -67,14 +77,31 @@ def plot_solutions(
     problem : Problem, optional
         The problem solved: its state and control names label the axes, and its
         closed form is the one `exact=True` draws.  Nothing is looked up by name.
+    view : {"auto", "lines", "maps"}
+        ``lines``: one panel per state, control and costate.  ``maps``: space–time maps
+        of the first result's x, u and λ over (t, component index), a row of maps of
+        |first − second| for two results on one grid, and profiles of every result
+        at t = T/4, T/2, 3T/4, T (the closed form dotted): the view of a discretised PDE.
+        ``auto``: maps for more than `MAX_LINES` states, lines otherwise.
+    inset : bool, optional
+        Lines view: an inset on each panel showing the last steps (max(8, 8 % of N) of them),
+        where a scheme's zig-zag near t = T lives, placed where the panel is emptiest.
+        Default: for two or more results (a comparison).
     """
     _check_results(results, problem)
     if title is not None and not isinstance(title, str):
         raise InputError(f"`title` must be a string or None, got {title!r}")
+    if view not in VIEWS:
+        raise InputError(f"`view` must be one of {', '.join(VIEWS)}, got {view!r}")
     first = results[0]
     nx, nu = first.x.shape[1], first.u.shape[1]
     closed = _closed_form(exact, problem)
     same_grid = len(results) == 2 and _same_grid(*results)
+    xs, us = _names(problem, nx, nu)
+    runs = ", ".join(dict.fromkeys(f"{r.method} {r.scheme.name}" for r in results))
+    title = title or f"{first.model}: {runs}; {_point_text(first)}"
+    if view == "maps" or (view == "auto" and nx > MAX_LINES):
+        return plot_maps(results, (xs, us), closed, _closed_values, same_grid, title)
     rows = nx + nu + nx + (1 if same_grid else 0)
     fig, axes = plt.subplots(rows, 1, figsize=(7, 1.9 * rows + 0.6), sharex=True, squeeze=False)
     axes = axes[:, 0]
@@ -100,23 +127,33 @@ def plot_solutions(
         for i in range(nx):
             axes[nx + nu + i].plot(tt, ex["lam"][:, i], "k:", lw=1.2, label="closed form")
     _mark_bounds(axes[nx : nx + nu], first)
-    if problem is not None and problem.nx == nx and problem.nu == nu:
-        xs, us = list(problem.state_names), list(problem.control_names)
-    else:
-        xs, us = [f"x[{i}]" for i in range(nx)], [f"u[{j}]" for j in range(nu)]
+    _mark_endpoints(axes[:nx], first, xs)
+    if inset is None:
+        inset = len(results) > 1
+    elif not isinstance(inset, (bool, np.bool_)):
+        raise InputError(f"`inset` must be True, False or None, got {inset!r}")
+    if inset:
+        for ax in axes[: nx + nu + nx]:
+            last_steps_inset(ax, first.t, first.dt)
     names = xs + us + [f"λ[{n}]" for n in xs]
     for ax, name in zip(axes, names):
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
     if same_grid:
         _difference_panel(axes[-1], *results)
-    axes[0].legend(fontsize=8, loc="best")
+    axes[0].legend(fontsize=8, loc=legend_loc(axes[0]))
     axes[-1].set_xlabel("t")
-    runs = ", ".join(dict.fromkeys(f"{r.method} {r.scheme.name}" for r in results))
-    fig.suptitle(title or f"{first.model}: {runs}; α = {first.alpha:g}, Δt = {first.dt:g}")
+    fig.suptitle(title)
     height = fig.get_figheight()
     fig.tight_layout(rect=(0, 0, 1, 1 - 0.3 / height))  # room for the title above the first panel
     return fig
+
+
+def _names(problem: Problem | None, nx: int, nu: int) -> tuple[list[str], list[str]]:
+    """The state and control names of `problem` when it fits the shape, else ``x[i]``, ``u[j]``."""
+    if problem is not None and problem.nx == nx and problem.nu == nu:
+        return list(problem.state_names), list(problem.control_names)
+    return [f"x[{i}]" for i in range(nx)], [f"u[{j}]" for j in range(nu)]
 
 
 def _mark_bounds(axes, r: Result) -> None:
@@ -139,6 +176,38 @@ def _mark_bounds(axes, r: Result) -> None:
                 matplotlib.lines.Line2D([], [], color="0.35", ls="--", lw=0.8, label="bounds"),
             ]
             ax.legend(handles=handles, fontsize=7, loc="center right")
+
+
+def _point_text(r: Result) -> str:
+    """``α = …, Δt = …`` of a result: its control weight (none for a model without one), a free T with N."""
+    parts = (
+        []
+        if r.control_weight is None
+        else [f"{'α' if r.control_weight == 'alpha' else r.control_weight} = {r.alpha:g}"]
+    )
+    if (r.endpoint or {}).get("final_time_bounds") is not None:
+        parts.append(f"T = {r.t[-1]:.6g} (free), N = {r.N}")
+    parts.append(f"Δt = {r.dt:g}")
+    return ", ".join(parts)
+
+
+def _mark_endpoints(axes, r: Result, names: list[str]) -> None:
+    """Fixed final states (a filled diamond at t = T), free initial states (an open circle at t = 0) and the final
+    states' bounds (a dashed segment over the last tenth of the horizon), from the first result's `endpoint`."""
+    end = r.endpoint or {}
+    fixed = {label.split("(T) = ")[0] for label in end.get("terminal_constraints") or [] if "(T) = " in label}
+    free = set(end.get("free_initial_state") or [])
+    bounds = end.get("final_state_bounds")
+    T = r.t[-1]
+    for i, (ax, name) in enumerate(zip(axes, names)):
+        if name in fixed:
+            ax.plot([T], [r.x[-1, i]], "D", color="k", ms=5, zorder=6, label=f"{name}(T) fixed")
+        if name in free:
+            ax.plot([r.t[0]], [r.x[0, i]], "o", mfc="none", color="k", ms=6, zorder=6, label=f"{name}(0) free")
+        if bounds is not None:
+            for value in (bounds["lower"][i], bounds["upper"][i]):
+                if np.isfinite(value):
+                    ax.plot([0.9 * T, T], [value, value], color="0.35", ls="--", lw=0.9, zorder=1)
 
 
 def _closed_form(exact: bool | ClosedForm | None, problem: Problem | None) -> ClosedForm | None:
@@ -283,9 +352,22 @@ def plot_phase(records, curves=(), *, title: str | None = None):
         [handles[k] for k in labels], labels, loc="lower center", ncol=min(len(labels), 4), fontsize=8, frameon=False
     )
     legend_rows = (len(labels) + 3) // 4
-    height = fig.get_figheight()
-    fig.tight_layout(rect=(0, (0.15 + 0.22 * legend_rows) / height, 1, 1))
+    # the layout is the figure's engine, redone at every draw: a caller that resizes the figure, or lays
+    # it out once more, still gets the room below the panels for the legend (never over the α labels)
+    fig.set_layout_engine(_LegendRoom(0.15 + 0.22 * legend_rows))
     return fig
+
+
+class _LegendRoom(matplotlib.layout_engine.TightLayoutEngine):
+    """Tight layout above a band of fixed height (inches) at the bottom of the figure, kept at every draw."""
+
+    def __init__(self, inches: float) -> None:
+        super().__init__()
+        self.inches = inches
+
+    def execute(self, fig) -> None:
+        self.set(rect=(0, min(0.5, self.inches / fig.get_figheight()), 1, 1))
+        super().execute(fig)
 
 
 def _shade_oscillatory(ax, alpha: np.ndarray, dts: np.ndarray):

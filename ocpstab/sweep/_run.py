@@ -12,8 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from .._io import OUT, ensure_writable_dir
+from .._io import OUT, check_output, ensure_writable_dir
 from ..errors import InputError
+from ..pipeline import check_point
 from ..problem import Problem
 from ..scheme import NODES_SUFFIX
 from ._executors import ProblemFactory, check_jobs, check_scheduler, effective_jobs, open_executor
@@ -24,19 +25,23 @@ from ._spec import (
     METHODS,
     Column,
     Grid,
-    Sweep,
     SweepSpec,
     parse_range,
     plan_columns,
     point_key,
     point_order,
     scheme_entry,
+    scheme_of,
 )
 from ._store import Appender, ResumeState, check_resume_path, read_resume
+from ._sweep import Sweep
 
 __all__ = ["run_sweep"]
 
 RESUME_FILE = "phase.jsonl"
+#: Seconds between flushes of the resume file to the disk (a serial sweep writes every point as it is done;
+#: the records reach the file at once, the disk at most this late, and at the end).
+SYNC_PERIOD = 1.0
 
 
 def _check_problem(problem: object) -> Problem:
@@ -56,8 +61,9 @@ def _check_overrides(problem: Problem, overrides: object) -> dict[str, float]:
         return {}
     if not isinstance(overrides, Mapping):
         raise InputError(f"`overrides` must be a mapping of parameter names to numbers, got {type(overrides).__name__}")
-    if "alpha" in overrides:
-        raise InputError("`overrides` must not set alpha: it is swept (give its range as `alpha`)")
+    weight = problem.require_control_weight("a phase sweep")
+    if weight in overrides:
+        raise InputError(f"`overrides` must not set {weight}: it is swept (give its range as `alpha`)")
     values = problem.values(dict(overrides))  # refuses unknown names and invalid values
     return {k: values[k] for k in sorted(overrides)}
 
@@ -123,6 +129,7 @@ def run_sweep(
     on_record: Callable[[dict[str, Any]], None] | None = None,
     factory: ProblemFactory | None = None,
     plot: Callable[[Sweep], None] | None = None,
+    on_note: Callable[[str], None] | None = None,
 ) -> Sweep:
     """Run (or resume) a sweep over a log-spaced (α, Δt) grid.
 
@@ -155,7 +162,8 @@ def run_sweep(
         Overwrite phase.csv, phase.json and phase.png of an earlier run in `out` that left no
         phase.jsonl (a resume file is never overwritten: resume it, or remove it).
     progress : bool
-        Show a tqdm progress bar on standard error.
+        Show a tqdm progress bar: the notebook widget in a notebook (``tqdm.auto``), else the
+        text bar on standard error.
     on_record : callable, optional
         Called with each new record as it is written (used by tests to interrupt).
     factory : callable, optional
@@ -165,6 +173,10 @@ def run_sweep(
     plot : callable, optional
         Called as ``plot(sweep)`` once phase.csv and phase.json are written, with the
         folder still locked (the command line draws phase.png there).
+    on_note : callable, optional
+        Called with each note (`Sweep.notes`) as soon as it is known: those of the grid, the
+        folder and the resume file before the first point is solved (before the progress bar),
+        the rest at the end.
 
     Returns
     -------
@@ -177,7 +189,22 @@ def run_sweep(
         an unusable `out` (empty, unwritable, in use by another run, holding outputs of
         another run without `force`, holding a sweep without `resume`), a resume file that
         is corrupt, foreign, unreadable, read-only or a folder, a malformed or unreachable
-        scheduler.
+        scheduler; and, before the first point, whatever a solve of some point would refuse
+        (`ocpstab.pipeline.check_point`: a scheme the method does not take, control bounds with
+        lower > upper, a solve above the memory cap, an invalid ``OCPSTAB_MEMORY_CAP``).
+
+    Examples
+    --------
+    >>> from ocpstab.models import load_model
+    >>> from ocpstab.sweep import run_sweep
+    >>> sweep = run_sweep(
+    ...     load_model("jellyfish"), methods=("indirect", "direct"), taus=(0.0,),
+    ...     alpha=(1e-4, 1e-1, 4), dt=(0.1, 0.2, 2), jobs=1,
+    ... )
+    >>> len(sweep.records)
+    16
+    >>> sorted({r["observed_class"] for r in sweep.records if r["method"] == "direct"})  # direct iE never oscillates
+    ['smooth']
     """
     problem = _check_problem(problem)
     if factory is not None and not callable(factory):
@@ -186,6 +213,8 @@ def run_sweep(
         raise InputError(f"`plot` must be a function of the finished sweep, got {plot!r}")
     if on_record is not None and not callable(on_record):
         raise InputError(f"`on_record` must be a function of one record, got {on_record!r}")
+    if on_note is not None and not callable(on_note):
+        raise InputError(f"`on_note` must be a function of one line of text, got {on_note!r}")
     for name, flag in (("resume", resume), ("force", force), ("progress", progress)):
         if not isinstance(flag, (bool, np.bool_)):
             raise InputError(f"`{name}` must be True or False, got {flag!r}")
@@ -194,8 +223,9 @@ def run_sweep(
     parsed = check_scheduler(scheduler)
     columns, more = plan_columns(spec, problem)
     notes += more
+    _check_points(problem, spec, columns)
     where = _Where(jobs, scheduler, parsed, factory)
-    hooks = _Hooks(progress, on_record, plot)
+    hooks = _Hooks(progress, on_record, plot, on_note)
     if out is None:
         if resume:
             raise InputError(f"`resume` (--resume) needs an output folder, {OUT}")
@@ -206,7 +236,7 @@ def run_sweep(
     with FolderLock(folder) as lock:
         if lock.note:
             notes.append(lock.note)
-        state, fd = _prepare_folder(folder, spec, problem, resume, force)
+        state, fd = _prepare_folder(folder, spec, problem, resume, force, drawn=plot is not None)
         try:
             private = tuple(x for x in (fd, lock.fd) if x is not None and x >= 0)
             return _run(spec, problem, columns, notes, where, _Files(folder, state, fd, private), hooks)
@@ -214,6 +244,23 @@ def run_sweep(
             if fd is not None:
                 with contextlib.suppress(OSError):
                     os.close(fd)
+
+
+def _check_points(problem: Problem, spec: SweepSpec, columns: Sequence[Column]) -> None:
+    """Refuse, before the first point, what a solve of any point would refuse (`ocpstab.pipeline.check_point`).
+
+    Each column (method, scheme, N) is checked once, at its first α: the method and the scheme it
+    accepts, the memory cap at N (``OCPSTAB_MEMORY_CAP`` parsed); the control bounds at every α of the
+    grid (they may depend on α).  The checks build nothing, so a refused sweep costs no solve.
+    """
+    overrides = dict(spec.overrides)
+    if problem.has_bounds:
+        for alpha in spec.grid.alphas:
+            problem.control_bounds(problem.values({**overrides, "alpha": alpha}))
+    values = {**overrides, "alpha": spec.grid.alphas[0]}
+    T = problem.values(values)["T"]
+    for col in columns:
+        check_point(problem, T / col.N, scheme_of(col.tau), values, method=col.method)
 
 
 @dataclass(frozen=True)
@@ -241,19 +288,30 @@ class _Hooks:
     progress: bool
     on_record: Callable[[dict[str, Any]], None] | None
     plot: Callable[[Sweep], None] | None
+    on_note: Callable[[str], None] | None = None
+
+    def notes(self, notes: Sequence[str]) -> None:
+        for note in notes:
+            if self.on_note is not None:
+                self.on_note(note)
 
 
 def _prepare_folder(
-    folder: Path, spec: SweepSpec, problem: Problem, resume: bool, force: bool
+    folder: Path, spec: SweepSpec, problem: Problem, resume: bool, force: bool, drawn: bool = True
 ) -> tuple[ResumeState | None, int | None]:
     """Check the folder's files before any work; returns the validated resume state and a write handle.
 
-    Nothing is changed here: a refused file stays as it is.
+    Every output the run will write (phase.csv, phase.json, and phase.png when `drawn`) is checked as
+    `ocpstab._io.check_output` checks a file (not a folder, not read-only, ...), so that a file that
+    cannot be written is found before the first point, not after the work.  Nothing is changed here:
+    a refused file stays as it is.
     """
     path = folder / RESUME_FILE
     for name in OUTPUTS:
         if (folder / name).is_dir():
             raise InputError(f"cannot write {str(folder / name)!r}: it is a folder")
+    for name in OUTPUTS if drawn else tuple(n for n in OUTPUTS if n != "phase.png"):
+        check_output(folder / name)
     state = None
     if check_resume_path(path):
         size = path.stat().st_size
@@ -303,6 +361,8 @@ def _run(
     if where.jobs is not None and where.jobs > workers and where.scheduler is None and todo:
         notes.append(f"jobs = {where.jobs} capped at {workers} (columns of work: {len(todo)}, CPUs: {os.cpu_count()})")
 
+    hooks.notes(notes)  # before the bar and the work
+    told = len(notes)
     start = time.perf_counter()
     records = list(done)
     total = sum(len(c.alphas) for c in columns)
@@ -321,7 +381,7 @@ def _run(
             if files is not None:
                 appender = Appender.prepare(files.folder / RESUME_FILE, files.fd, state, spec)
             if hooks.progress:
-                from tqdm import tqdm
+                from tqdm.auto import tqdm  # the notebook widget in a notebook, the text bar on a terminal
 
                 bar = tqdm(total=total, initial=len(done), unit="pt", desc="sweep", dynamic_ncols=True)
             for batch in ex.run(todo) if ex is not None else ():
@@ -332,7 +392,7 @@ def _run(
                     if hooks.on_record is not None:
                         hooks.on_record(rec)
                 if appender is not None:
-                    appender.sync()
+                    appender.sync_every(SYNC_PERIOD)
                 if bar is not None:
                     bar.update(len(batch))
     finally:
@@ -344,6 +404,7 @@ def _run(
     sweep = Sweep(spec, tuple(records), tuple(notes), time.perf_counter() - start, folder)
     if folder is not None or hooks.plot is not None:
         sweep = with_theory(sweep, problem)
+    hooks.notes(sweep.notes[told:])
     if folder is not None:
         write_outputs(sweep)
     if hooks.plot is not None:
