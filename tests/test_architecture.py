@@ -59,6 +59,8 @@ LAYERS: dict[str, float] = {
     "ocpstab.onset": 5,
     "ocpstab._zigzag": 5,  # the oscillation index (shared by oscillation and onset)
     "ocpstab._define": 0,  # the parts of Problem.define checked one by one
+    "ocpstab._parameters": 0,  # the parameters of Problem.define, the quadratic cost, the step check
+    "ocpstab._endpoints": 0,  # the endpoint conditions: checked, read back, reported
     "ocpstab.compare": 5,
     "ocpstab.sweep": 5,
     "ocpstab": 5.5,  # ocpstab/__init__.py: the public API, re-exported from any layer below 6

@@ -388,7 +388,7 @@ def test_alpha_threshold_kinds():
 # ---------------------------------------------------------------------- the registry and bad input
 def test_model_specs_with_options():
     assert model_options("heat") == {"nx": 50, "target": "step"}
-    assert model_options("jellyfish") == {}
+    assert model_options("jellyfish") == {"final": "free"}
     assert load_model("heat") is load_model("heat:nx=50") is load_model("heat:target=step,nx=50")
     p = load_model("heat:nx=12,target=sine")
     assert p is load_model("heat: target = sine , nx=12")
@@ -421,7 +421,7 @@ def test_file_specs_still_load(tmp_path):
         ("heat:nx=", ["KEY=VALUE"]),
         ("heat:", ["KEY=VALUE"]),
         ("heat:nx=3,nx=4", ["`nx`", "twice"]),
-        ("jellyfish:nx=3", ["'jellyfish' takes no options"]),
+        ("jellyfish:nx=3", ["unknown option `nx` of model 'jellyfish'", "its options: final"]),
     ],
 )
 def test_bad_model_specs(spec, words):

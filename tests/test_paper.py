@@ -87,6 +87,7 @@ ALLOWED = {
     "ocpstab.models.jellyfish_bounded",
     "ocpstab.tableau",
     "ocpstab.models.heat",
+    "ocpstab.models.classic",
 }
 
 

@@ -16,12 +16,12 @@ from typing import Any
 
 import numpy as np
 
-from ..models import load_model
-from ..models.classic import brachistochrone_time
-from ..models.jellyfish import alpha_threshold, direct_alpha_threshold
-from ..onset import observed_onset
-from ..pipeline import solve
-from ..scheme import IE, MP
+from ocpstab import IE, MP, solve
+from ocpstab.models import load_model
+from ocpstab.models.classic import brachistochrone_time
+from ocpstab.models.jellyfish import alpha_threshold, direct_alpha_threshold
+from ocpstab.onset import observed_onset
+
 from .plan import FULL, Plan
 
 __all__ = ["endpoint_study"]

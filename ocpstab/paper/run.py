@@ -19,7 +19,7 @@ from .report import report
 __all__ = ["STAGES", "STEMS", "reproduce"]
 
 #: The number of stages of a run (each reported to `reproduce`'s `started` and `progress`).
-STAGES = 10
+STAGES = 11
 
 Progress = Callable[[str], None]
 
