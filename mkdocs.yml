@@ -47,7 +47,9 @@ exclude_docs: |
 
 plugins:
   - search
-  - markdown-exec
+  - markdown-exec:
+      # the languages the pages execute; not pyodide, whose stylesheet loads from a CDN
+      languages: ["python", "console", "bash", "sh"]
   - gen-files:
       scripts:
         - docs/hooks/gen_api.py

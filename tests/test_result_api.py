@@ -370,8 +370,8 @@ def test_the_getting_started_examples_run(tmp_path, monkeypatch):
     import matplotlib.pyplot as plt
 
     page = (Path(__file__).resolve().parents[1] / "docs" / "getting-started.md").read_text(encoding="utf-8")
-    blocks = re.findall(r"```python\n(.*?)```", page, flags=re.S)
-    assert len(blocks) == 2
+    blocks = re.findall(r"```python[^\n]*\n(.*?)```", page, flags=re.S)
+    assert len(blocks) == 3
     monkeypatch.chdir(tmp_path)
     namespace: dict = {"print": lambda *a, **k: None}
     for block in blocks:
