@@ -84,7 +84,7 @@ def _singular(tmp_path) -> str:
 PHASE_CASES = {
     "memory cap 1K": ({"OCPSTAB_MEMORY_CAP": "1K"}, ["jellyfish"], "above the cap"),
     "memory cap garbage": ({"OCPSTAB_MEMORY_CAP": "garbage"}, ["jellyfish"], "OCPSTAB_MEMORY_CAP must be"),
-    "above the cap": ({}, ["heat:nx=500", "--dt", "1e-4:2e-4:2"], "above the cap of 4 GB"),
+    "above the cap": ({}, ["heat:nx=500", "--dt", "1e-4:2e-4:2"], "above the cap of 4 GiB"),
     "bounds lo > hi": ({}, ["{box}", "--set", "u_lo=2"], "lower 2 > upper 1"),
     "direct refuses the pairing": (
         {},
