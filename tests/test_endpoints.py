@@ -240,17 +240,24 @@ def test_minimum_time_double_integrator_direct_is_bang_bang():
 
 
 def test_regularised_minimum_time_indirect_converges_to_the_bang_bang_time():
+    """T(ε) of the u²-regularised problem, both ways, falls to the bang-bang T* = 2 as ε does (N = 40).
+
+    Below ε ≈ 0.02 the discrete optimum sits at its corner T = 2 with every control at a bound, where the
+    semismooth Newton Jacobian is singular: the indirect method stops there (status, not an answer)."""
     p = load_model("min-time-double-integrator:regularised=true")
     N = 40
     times = []
-    for eps in (1e-1, 1e-2, 1e-3):
+    for eps in (0.4, 0.2, 0.1, 0.05):
         d = ocpstab.solve(p, None, "MP", {"eps": eps}, method="direct", steps=N)
         i = ocpstab.solve(p, None, "MP", {"eps": eps}, method="indirect", steps=N, guess=d)
         assert d.success and i.success, (d.message, i.message)
+        assert i.endpoint["T"] == pytest.approx(d.endpoint["T"], abs=1e-10)
         times.append(i.endpoint["T"])
-    # the discrete minimum time is 2 exactly (a switch at a node); below a weight the cost's corner holds it there
-    assert times[0] > 2.0 + 1e-3 and times[0] >= times[1] >= times[2]
-    assert abs(times[2] - 2.0) < 1e-9
+    gaps = np.array(times) - 2.0
+    assert np.all(gaps > 0) and np.all(np.diff(gaps) < 0)
+    assert gaps[-1] < 2e-3 and gaps[0] / gaps[-1] > 20
+    corner = ocpstab.solve(p, None, "MP", {"eps": 1e-3}, method="direct", steps=N)
+    assert corner.success and corner.endpoint["T"] == pytest.approx(2.0, abs=1e-8)
 
 
 # ---------------------------------------------------------------------- bad input
