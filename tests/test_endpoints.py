@@ -121,9 +121,7 @@ def test_random_endpoint_problems_direct_is_indirect_partitioned(seed, nx, npsi,
     p = _random_endpoint_problem(seed, nx, npsi, free0, bounded)
     d = ocpstab.solve(p, 0.1, tau, method="direct")
     assert d.success, d.message
-    # with a final-state bound, an inactive bound keeps Ipopt's interior-point multiplier (about μ/distance,
-    # 1e-8 here) where the indirect transversality row has an exact zero: the two solutions then agree to that
-    assert indirect_residual(p, d) < (1e-7 if bounded else 1e-9)
+    assert indirect_residual(p, d) < 1e-9
     i = ocpstab.solve(p, 0.1, Scheme(tau, 1 - tau), method="indirect", guess=None if not bounded else d)
     assert i.success, i.message
     assert np.max(np.abs(i.x - d.x)) < 1e-8

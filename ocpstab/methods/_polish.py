@@ -114,3 +114,43 @@ def bound_residual(u: np.ndarray, lam_x: np.ndarray, lb: np.ndarray, ub: np.ndar
             np.where(np.isfinite(lb), low * (u - lb), low),
         ]
     return float(max(0.0, *(np.max(t, initial=0.0) for t in terms)))
+
+
+def polish_final(tr: Any, P, out, w, lam_g, lam_x, lbx, ubx) -> tuple:
+    """Re-solve once with the final state's bounds held where active and dropped where inactive.
+
+    An interior point leaves an inactive bound's multiplier at about μ/distance (1e-8 to 1e-7 near a bound)
+    where the indirect transversality condition has an exact zero; the re-solve (one or two Ipopt iterations
+    from the solution) makes the free ones exact zeros and holds the active ones exactly.  It is kept only if
+    it succeeds, the freed states stay inside their bounds and the held ones' multipliers have their sign.
+
+    Returns
+    -------
+    (out, w, lam_g, lam_x)
+        The re-solve's, or the arguments themselves.
+    """
+    last, nx = tr.layout.last_node, tr.problem.nx
+    idx = np.arange(last, last + nx)
+    x, lo, hi = w[idx], lbx[idx], ubx[idx]
+    tol = 1e-7 * np.maximum(1.0, np.abs(x))
+    with np.errstate(invalid="ignore"):
+        at_hi, at_lo = np.isfinite(hi) & (x >= hi - tol), np.isfinite(lo) & (x <= lo + tol)
+    free = (np.isfinite(lo) | np.isfinite(hi)) & ~at_hi & ~at_lo
+    lbx2, ubx2, x0 = lbx.copy(), ubx.copy(), w.copy()
+    lbx2[idx[free]], ubx2[idx[free]] = -np.inf, np.inf
+    lbx2[idx[at_hi]] = ubx2[idx[at_hi]] = x0[idx[at_hi]] = hi[at_hi]
+    lbx2[idx[at_lo]] = ubx2[idx[at_lo]] = x0[idx[at_lo]] = lo[at_lo]
+    if tr.n_constraints + int(np.sum(at_hi | at_lo)) > tr.size:
+        return out, w, lam_g, lam_x  # no degree of freedom left to re-solve for
+    solver = tr.polish_solver(POLISH_MAX_ITER)
+    new = solver_call(solver, x0=x0, p=P, lbg=0.0, ubg=0.0, lbx=lbx2, ubx=ubx2, lam_g0=lam_g, lam_x0=lam_x)
+    if not solver.stats().get("success", False):
+        return out, w, lam_g, lam_x
+    w2, lam_g2, lam_x2 = (np.asarray(new[k]).ravel() for k in ("x", "lam_g", "lam_x"))
+    x2, m2 = w2[idx], lam_x2[idx]
+    with np.errstate(invalid="ignore"):
+        outside = free & ((x2 < lo - tol) | (x2 > hi + tol))
+    wrong = (at_hi & (m2 < -tol)) | (at_lo & (m2 > tol))
+    if np.any(outside) or np.any(wrong):
+        return out, w, lam_g, lam_x
+    return new, w2, lam_g2, lam_x2

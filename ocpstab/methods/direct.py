@@ -105,7 +105,7 @@ from ..scheme import RKScheme, Scheme, as_scheme
 from ._derivatives import derivative_functions
 from ._interrupt import solver_call
 from ._ipopt import DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, validate_ipopt_options
-from ._polish import POLISH_MAX_ITER, bound_residual, per_control, polish, polish_budget
+from ._polish import POLISH_MAX_ITER, bound_residual, per_control, polish, polish_budget, polish_final
 from .base import Method, Outcome, Start, check_tol
 
 __all__ = ["DEFAULT_IPOPT_OPTIONS", "POLISH_MAX_ITER", "Direct", "DirectTranscription"]
@@ -423,12 +423,13 @@ class Direct(Method):
         ipopt_ok = bool(st.get("success", False))
         polished, report = False, {"outcome": "not tried", "rounds": 0, "iterations": 0, "seconds": 0.0}
         if problem.has_bounds and ipopt_ok and self.polish:
-            # bounded in iterations and time rather than skipped for a control entering H linearly: there a
-            # re-solve whose freed controls lack curvature stops at its cap, but one of a bang-bang step set is
-            # kept in an iteration (catalyst mixing and Jackson's problem with radau3)
+            # bounded in iterations and time rather than skipped for a control entering H linearly: a re-solve
+            # of a bang-bang step set is kept in an iteration (catalyst mixing, Jackson's problem with radau3)
             better, report = polish(tr, P, w, lam_g, lam_x, lbx, ubx, budget=polish_budget(seconds))
             if better is not None:
                 out, (w, lam_g, lam_x), polished = better[0], better[1:], True
+        if problem.final_bounded and ipopt_ok and self.polish:  # the final state's bounds, held exactly
+            out, w, lam_g, lam_x = polish_final(tr, P, out, w, lam_g, lam_x, lbx, ubx)
         seconds = time.perf_counter() - begin  # the main solve and the polish, whether kept or not
         # Ipopt's f can be stale after a failure: evaluate the objective at the returned point
         cost = float(out["f"]) if ipopt_ok else float(tr.objective(w, P))
