@@ -98,16 +98,16 @@ def _records(path: Path) -> list[dict]:
 
 
 def test_interrupt_inside_a_serial_sweep_point_then_resume(tmp_path):
-    # columns N = 4000 (alpha 1e-3, then 1e-4 warm-started) and N = 40; the signal lands in the second
-    # point's rootfinder (about 5.2 to 8.9 CPU s), after the first point was recorded
-    argv = ["phase", "pendulum", "--tau", "MP", "--alpha", "1e-4:1e-3:2", "--dt", "0.001:0.1:2", "--jobs", "1"]
+    # columns N = 8000 (alpha 1e-3, then 1e-4 warm-started) and N = 40; the signal lands in the second
+    # point's rootfinder (about 5.3 to 12.8 CPU s on a quiet machine), after the first point was recorded
+    argv = ["phase", "pendulum", "--tau", "MP", "--alpha", "1e-4:1e-3:2", "--dt", "0.0005:0.1:2", "--jobs", "1"]
     argv += ["--out", "ph", "--no-progress"]
-    status, out, err, after = _interrupt(argv, tmp_path, 6.5)
+    status, out, err, after = _interrupt(argv, tmp_path, 8.5)
     _assert_interrupted(status, out, err, after)
     folder = tmp_path / "ph"
     assert sorted(p.name for p in folder.iterdir()) == ["phase.jsonl"]  # no table, no figure, no lock
     done = _records(folder / "phase.jsonl")
-    assert [(r["N"], r["alpha"]) for r in done] == [(4000, pytest.approx(1e-3))]
+    assert [(r["N"], r["alpha"]) for r in done] == [(8000, pytest.approx(1e-3))]
     assert done[0]["status"] == "success"
 
     resumed = subprocess.run(
@@ -118,7 +118,7 @@ def test_interrupt_inside_a_serial_sweep_point_then_resume(tmp_path):
     assert len(records) == 4 and records[0] == done[0]  # the finished point kept, the others computed once
     keys = sorted((r["N"], r["alpha"]) for r in records)
     assert keys == sorted({(r["N"], r["alpha"]) for r in records})
-    interrupted = [r for r in records if r["N"] == 4000 and r["alpha"] == pytest.approx(1e-4)]
+    interrupted = [r for r in records if r["N"] == 8000 and r["alpha"] == pytest.approx(1e-4)]
     assert len(interrupted) == 1 and interrupted[0]["status"] == "success"
     table = json.loads((folder / "phase.json").read_text())["records"]
     assert len(table) == 4 and all(r["status"] == "success" for r in table)
