@@ -1,4 +1,4 @@
-"""Reading JSON given as text or as a file name, with errors that name the source."""
+"""JSON documents as text or files: written strictly, read back with errors that name the source."""
 
 from __future__ import annotations
 
@@ -32,3 +32,13 @@ def read_json_source(source: Any) -> tuple[Any, str]:
         return json.loads(text), where
     except json.JSONDecodeError as exc:
         raise InputError(f"{where} is not valid JSON: {exc}") from None
+
+
+def write_json_document(document: Any, path: str | os.PathLike | None) -> str | Path:
+    """`document` as strict JSON text (one-space indent), returned when `path` is None, else written there safely."""
+    text = json.dumps(document, indent=1, allow_nan=False) + "\n"
+    if path is None:
+        return text
+    from ._io import write_text
+
+    return write_text(path, text, "path")

@@ -8,7 +8,6 @@ unpartitioned Eq. 6.
 
 from __future__ import annotations
 
-import json
 import math
 import numbers
 import os
@@ -20,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ._format import Summarised, fmt_error, fmt_value, html_table
-from ._jsontext import read_json_source
+from ._jsontext import read_json_source, write_json_document
 from ._named import problem_of
 from .errors import InputError
 from .methods import Direct, Indirect, Method, method_for
@@ -211,12 +210,7 @@ class Comparison(Summarised):
         -------
         str or Path
         """
-        text = json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n"
-        if path is None:
-            return text
-        from ._io import write_text
-
-        return write_text(path, text, "path")
+        return write_json_document(self.to_dict(), path)
 
     @classmethod
     def from_json(cls, source: str | os.PathLike) -> Comparison:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import enum
-import json
 import math
 import os
 from collections.abc import Mapping
@@ -16,6 +15,7 @@ import numpy as np
 from . import _format as read
 from ._endpoints import ENDPOINT_KEYS, endpoint_from_dict
 from ._format import Summarised, fmt_error, fmt_seconds, fmt_value, html_table, jsonable
+from ._jsontext import read_json_source, write_json_document
 from ._named import problem_of
 from ._values import results_close, results_equal
 from .errors import InputError, OcpstabError
@@ -351,12 +351,7 @@ class Result(Summarised):
         str or Path
             The text, or the file written.
         """
-        text = json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n"
-        if path is None:
-            return text
-        from ._io import write_text
-
-        return write_text(path, text, "path")
+        return write_json_document(self.to_dict(), path)
 
     @classmethod
     def from_json(cls, source: str | os.PathLike) -> Result:
@@ -377,20 +372,7 @@ class Result(Summarised):
         InputError
             If `source` cannot be read, is not JSON, or is not a result.
         """
-        if isinstance(source, str) and source.lstrip().startswith("{"):
-            text, where = source, "`source`"
-        elif isinstance(source, (str, os.PathLike)):
-            where = f"`source` file {os.fspath(source)!r}"
-            try:
-                text = Path(source).read_text(encoding="utf-8")
-            except (OSError, UnicodeDecodeError) as exc:
-                raise InputError(f"{where} cannot be read: {exc}") from None
-        else:
-            raise InputError(f"`source` must be JSON text or a file name, got {type(source).__name__}")
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InputError(f"{where} is not valid JSON: {exc}") from None
+        data, where = read_json_source(source)
         return cls.from_dict(data, where)
 
     @classmethod
